@@ -1,0 +1,78 @@
+"""The exceptions afcsynth raises.
+
+Every error is an :class:`AfcsynthError` and also subclasses the builtin a caller would
+naturally catch (``ValueError`` for bad input, ``RuntimeError`` for a numerical failure),
+so ``except ValueError`` keeps working. Messages name the offending value and say what to
+do next.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "AfcsynthError",
+    "AssumptionA33Error",
+    "AssumptionA34Error",
+    "DimensionError",
+    "HarmonicSetError",
+    "ImproperSystemError",
+    "NonFiniteError",
+    "SpecError",
+    "UnobservablePairError",
+    "UnstablePlantError",
+]
+
+
+class AfcsynthError(Exception):
+    """Base class of every error raised by afcsynth."""
+
+
+class DimensionError(AfcsynthError, ValueError):
+    """A matrix or vector has the wrong shape (e.g. A not square, B not n×1)."""
+
+
+class NonFiniteError(AfcsynthError, ValueError):
+    """An input contains NaN or ±Inf."""
+
+
+class ImproperSystemError(AfcsynthError, ValueError):
+    """A transfer function has a numerator of higher degree than its denominator."""
+
+
+class HarmonicSetError(AfcsynthError, ValueError):
+    """A period or harmonic set is invalid (T ≤ 0, empty, repeated or non-positive harmonics)."""
+
+
+class UnstablePlantError(AfcsynthError, ValueError):
+    """A stable plant was required (the re-parameterisation needs P1, P2 stable, eq. 3.8)."""
+
+
+class UnobservablePairError(AfcsynthError, ValueError):
+    """The harmonic observer pair (A_d, C_d) of eq. (4.19)-(4.21) is not observable."""
+
+
+class AssumptionA33Error(UnobservablePairError):
+    """Assumption A3.3 fails: P1(jω_k) is zero, or numerically negligible, for some harmonic k.
+
+    A zero gain at harmonic k makes the k-th mode of (A_d, C_d) unobservable, so this is
+    also an :class:`UnobservablePairError`.
+    """
+
+    def __init__(self, message: str, harmonic: int) -> None:
+        super().__init__(message)
+        self.harmonic = harmonic
+
+
+class AssumptionA34Error(AfcsynthError, ValueError):
+    """Assumption A3.4 fails: W2(jω_k) of eq. (3.82) is zero for some harmonic k."""
+
+    def __init__(self, message: str, harmonic: int) -> None:
+        super().__init__(message)
+        self.harmonic = harmonic
+
+
+class SpecError(AfcsynthError, ValueError):
+    """A problem specification file is malformed; ``field`` names the offending entry."""
+
+    def __init__(self, message: str, field: str | None = None) -> None:
+        super().__init__(f"{field}: {message}" if field else message)
+        self.field = field

@@ -1,0 +1,438 @@
+"""The SISO plant with a disturbance entering anywhere, eqs. (3.6) and (3.8).
+
+    ẋ = A x + B u + G d,        y = C x + D u + J d                         (3.6)
+    y = P1(s) u + P2(s) d,      P1 = C(sI−A)⁻¹B + D,  P2 = C(sI−A)⁻¹G + J   (3.8), (3.32)–(3.33)
+
+The thesis takes D = 0; afcsynth allows a feedthrough D so that biproper models load.
+Open-loop unstable plants are made stable by the observer-based state feedback of
+eqs. (3.43)–(3.49) (:meth:`Plant.stabilize`) or, for disturbance estimation, by the
+output injection of eqs. (3.81)–(3.83) (:meth:`Plant.output_injection`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.signal import place_poles
+
+from afcsynth._checks import as_matrix, as_vector, finite_scalar, readonly
+from afcsynth.errors import DimensionError, ImproperSystemError, UnstablePlantError
+
+__all__ = ["OutputInjection", "Plant", "StabilizedPlant"]
+
+TransferLike = Any
+"""A ``control.TransferFunction``, a SISO ``control.StateSpace`` or a ``(num, den)`` pair."""
+
+_ROOT_MATCH_RTOL = 1e-8
+
+
+def _trim(name: str, coeffs: ArrayLike) -> NDArray[np.float64]:
+    c = as_vector(name, coeffs)
+    nz = np.flatnonzero(c)
+    if nz.size == 0:
+        return readonly(np.zeros(1))
+    return readonly(c[nz[0] :])
+
+
+def _num_den(name: str, system: TransferLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Numerator and denominator (descending powers) of a SISO transfer-function-like object."""
+    if isinstance(system, control.StateSpace):
+        system = control.ss2tf(system)
+    if isinstance(system, control.TransferFunction):
+        if system.ninputs != 1 or system.noutputs != 1:
+            raise DimensionError(
+                f"{name} must be SISO, got {system.noutputs} outputs × {system.ninputs} inputs."
+            )
+        if not system.isctime():
+            raise DimensionError(f"{name} must be a continuous-time system, got dt = {system.dt}.")
+        num, den = system.num[0][0], system.den[0][0]
+    elif isinstance(system, Sequence) and len(system) == 2 and not isinstance(system, str):
+        num, den = system
+    else:
+        raise DimensionError(
+            f"{name} must be a control.TransferFunction, control.StateSpace or a (num, den) "
+            f"pair of coefficient lists, got {system!r}."
+        )
+    n = _trim(f"{name} numerator", num)
+    d = _trim(f"{name} denominator", den)
+    if not np.any(d):
+        raise ImproperSystemError(f"{name} has a zero denominator; give a non-zero polynomial.")
+    if np.any(n) and n.size > d.size:
+        raise ImproperSystemError(
+            f"{name} is improper: numerator degree {n.size - 1} > denominator degree "
+            f"{d.size - 1}. A physical plant is proper; add the missing poles."
+        )
+    return n, d
+
+
+def _poly_from_roots(roots: NDArray[np.complex128]) -> NDArray[np.float64]:
+    return np.real(np.poly(roots)) if roots.size else np.ones(1)
+
+
+def _lcm_denominator(
+    d1: NDArray[np.float64], d2: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Monic least common multiple of two denominators and the cofactors lcm/d1, lcm/d2.
+
+    Equal denominators (after scaling) are detected exactly; otherwise roots of ``d2``
+    are matched against those of ``d1`` with relative tolerance 1e-8, which is reliable
+    for simple roots and approximate for repeated ones.
+    """
+    m1, m2 = d1 / d1[0], d2 / d2[0]
+    if m1.size == m2.size and np.allclose(m1, m2, rtol=1e-13, atol=0.0):
+        one = np.ones(1)
+        return m1, one, one
+    r1 = list(np.roots(m1))
+    unmatched1 = list(r1)
+    extra: list[complex] = []
+    for r in np.roots(m2):
+        dist = [abs(r - q) for q in unmatched1]
+        if dist and min(dist) <= _ROOT_MATCH_RTOL * max(1.0, abs(r)):
+            unmatched1.pop(int(np.argmin(dist)))
+        else:
+            extra.append(r)
+    cof1 = _poly_from_roots(np.array(extra, dtype=complex))  # lcm / d1
+    cof2 = _poly_from_roots(np.array(unmatched1, dtype=complex))  # lcm / d2
+    lcm = np.polymul(m1, cof1)
+    return lcm, cof1, cof2
+
+
+def _observer_canonical(
+    den: NDArray[np.float64], nums: Sequence[NDArray[np.float64]]
+) -> tuple[NDArray[np.float64], list[NDArray[np.float64]], NDArray[np.float64], list[float]]:
+    """Observer canonical form of y = Σ_i (num_i/den) u_i with a common monic denominator.
+
+    Returns A, the input columns, C = [1, 0, …] and the feedthroughs. The form is
+    observable by construction, matching the thesis's state-space examples (3.5, 3.7).
+    """
+    den = den / den[0]
+    n = den.size - 1
+    a = np.zeros((n, n))
+    if n:
+        a[:, 0] = -den[1:]
+        a[: n - 1, 1:] = np.eye(n - 1)
+    cols: list[NDArray[np.float64]] = []
+    feed: list[float] = []
+    for num in nums:
+        padded = np.concatenate((np.zeros(n + 1 - num.size), num))
+        dfeed = padded[0]
+        rem = padded[1:] - dfeed * den[1:]
+        cols.append(rem.reshape(n, 1))
+        feed.append(float(dfeed))
+    c = np.zeros((1, n))
+    if n:
+        c[0, 0] = 1.0
+    return a, cols, c, feed
+
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """A SISO plant ẋ = Ax + Bu + Gd, y = Cx + Du + Jd (eq. 3.6).
+
+    Parameters
+    ----------
+    A, B, C : array_like
+        n×n, n×1 and 1×n matrices (1-D inputs are accepted for B and C).
+    G : array_like, optional
+        n×1 disturbance input matrix. ``None`` (default) means the disturbance enters at
+        the plant input: G = B and J = D.
+    J : float, optional
+        Disturbance feedthrough; defaults to D when G is None, otherwise 0.
+    D : float
+        Control feedthrough (0 in the thesis).
+
+    Raises
+    ------
+    DimensionError, NonFiniteError
+        For mis-shaped or non-finite matrices.
+
+    Examples
+    --------
+    >>> p = Plant.from_tf(([1, 2, -24], [1, 9, 26, 24]))
+    >>> round(float(p.p1(0.0).real), 12)
+    -1.0
+    """
+
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    G: NDArray[np.float64]
+    J: float
+    D: float
+
+    def __init__(
+        self,
+        A: ArrayLike,
+        B: ArrayLike,
+        C: ArrayLike,
+        G: ArrayLike | None = None,
+        J: float | None = None,
+        D: float = 0.0,
+    ) -> None:
+        a = as_matrix("A", A, (None, None))
+        if a.shape[0] != a.shape[1]:
+            raise DimensionError(f"A must be square, got shape {a.shape}.")
+        n = a.shape[0]
+        b = as_matrix("B", B, (n, 1)) if n else readonly(np.zeros((0, 1)))
+        c = as_matrix("C", C, (1, n)) if n else readonly(np.zeros((1, 0)))
+        d = finite_scalar("D", D)
+        if G is None:
+            g = b
+            j = d if J is None else finite_scalar("J", J)
+        else:
+            g = as_matrix("G", G, (n, 1)) if n else readonly(np.zeros((0, 1)))
+            j = 0.0 if J is None else finite_scalar("J", J)
+        for name, value in (("A", a), ("B", b), ("C", c), ("G", g), ("J", j), ("D", d)):
+            object.__setattr__(self, name, value)
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_tf(cls, P1: TransferLike, P2: TransferLike | None = None) -> Plant:
+        """Build a plant from P1 (u → y) and optionally P2 (d → y), eq. (3.8).
+
+        Parameters
+        ----------
+        P1, P2 : control.TransferFunction, control.StateSpace or (num, den)
+            Coefficients in descending powers of s. ``P2=None`` means the disturbance
+            enters at the input (P2 = P1).
+
+        Returns
+        -------
+        Plant
+            With P2 given, one observable realisation over the least common multiple of
+            the two denominators (observer canonical form).
+
+        Raises
+        ------
+        ImproperSystemError
+            If a transfer function is improper or has a zero denominator.
+        """
+        if P2 is None and isinstance(P1, control.StateSpace):
+            return cls.from_ss(P1)
+        n1, d1 = _num_den("P1", P1)
+        if P2 is None:
+            a, (b,), c, (d,) = _observer_canonical(d1, [n1 / d1[0]])
+            return cls(a, b, c, D=d)
+        n2, d2 = _num_den("P2", P2)
+        lcm, cof1, cof2 = _lcm_denominator(d1, d2)
+        num1 = np.polymul(n1 / d1[0], cof1)
+        num2 = np.polymul(n2 / d2[0], cof2)
+        a, (b, g), c, (d, j) = _observer_canonical(lcm, [num1, num2])
+        return cls(a, b, c, G=g, J=j, D=d)
+
+    @classmethod
+    def from_ss(
+        cls, P1: control.StateSpace, G: ArrayLike | None = None, J: float | None = None
+    ) -> Plant:
+        """Build a plant from a SISO ``control.StateSpace`` P1 and optional G, J."""
+        if not isinstance(P1, control.StateSpace):
+            raise DimensionError(f"P1 must be a control.StateSpace, got {type(P1).__name__}.")
+        if P1.ninputs != 1 or P1.noutputs != 1:
+            raise DimensionError(f"P1 must be SISO, got {P1.noutputs}×{P1.ninputs}.")
+        if not P1.isctime():
+            raise DimensionError(f"P1 must be continuous-time, got dt = {P1.dt}.")
+        return cls(P1.A, P1.B, P1.C, G=G, J=J, D=float(np.asarray(P1.D).item()))
+
+    # ------------------------------------------------------------------ views
+    @property
+    def order(self) -> int:
+        """Number of states n."""
+        return int(self.A.shape[0])
+
+    @property
+    def P1(self) -> control.StateSpace:
+        """P1(s) = C(sI − A)⁻¹B + D as a ``control.StateSpace`` (eq. 3.32)."""
+        return control.ss(self.A, self.B, self.C, [[self.D]])
+
+    @property
+    def P2(self) -> control.StateSpace:
+        """P2(s) = C(sI − A)⁻¹G + J as a ``control.StateSpace`` (eq. 3.33)."""
+        return control.ss(self.A, self.G, self.C, [[self.J]])
+
+    def poles(self) -> NDArray[np.complex128]:
+        """Eigenvalues of A."""
+        return np.asarray(np.linalg.eigvals(self.A) if self.order else np.zeros(0), dtype=complex)
+
+    def is_stable(self) -> bool:
+        """Whether every eigenvalue of A has a negative real part."""
+        return bool(np.all(self.poles().real < 0.0))
+
+    def _freq(self, col: NDArray[np.float64], feed: float, w: ArrayLike) -> NDArray[np.complex128]:
+        ww = np.asarray(w, dtype=float)
+        flat = ww.reshape(-1)
+        if self.order == 0:
+            out = np.full(flat.shape, feed, dtype=complex)
+        else:
+            eye = np.eye(self.order)
+            mats = 1j * flat[:, None, None] * eye - self.A
+            sol = np.linalg.solve(mats, np.broadcast_to(col, (flat.size, *col.shape)))
+            out = (self.C @ sol)[:, 0, 0] + feed
+        return out.reshape(ww.shape)
+
+    def p1(self, w: ArrayLike) -> NDArray[np.complex128]:
+        """Frequency response P1(jω) at the frequencies ``w`` (rad/s)."""
+        return self._freq(self.B, self.D, w)
+
+    def p2(self, w: ArrayLike) -> NDArray[np.complex128]:
+        """Frequency response P2(jω) at the frequencies ``w`` (rad/s)."""
+        return self._freq(self.G, self.J, w)
+
+    def require_stable(self, what: str = "the re-parameterisation") -> None:
+        """Raise :class:`UnstablePlantError`, with the remedy, unless A is stable."""
+        if self.order and not self.is_stable():
+            bad = self.poles()[self.poles().real >= 0.0]
+            raise UnstablePlantError(
+                f"{what} needs a stable plant (eq. 3.8), but A has eigenvalues "
+                f"{np.array2string(bad, precision=4)} with Re ≥ 0. Stabilise it first with "
+                "plant.stabilize(state_poles=..., observer_poles=...) (eqs. 3.43–3.49), or "
+                "plant.output_injection(poles=...) for disturbance estimation (eq. 3.81)."
+            )
+
+    # ------------------------------------------------------------------ stabilisation
+    def stabilize(
+        self,
+        K: ArrayLike | None = None,
+        L: ArrayLike | None = None,
+        *,
+        state_poles: Sequence[complex] | None = None,
+        observer_poles: Sequence[complex] | None = None,
+    ) -> StabilizedPlant:
+        """Observer-based stabilisation u = v − K x̂, eqs. (3.43)–(3.49).
+
+        Give the feedback gain ``K`` (1×n) or ``state_poles`` for λ(A − BK), and the
+        observer gain ``L`` (n×1) or ``observer_poles`` for λ(A − LC).
+
+        Returns
+        -------
+        StabilizedPlant
+            Whose ``plant`` has the stable P1 of eq. (3.48) and P2 of eq. (3.49).
+        """
+        n = self.order
+        if (K is None) == (state_poles is None):
+            raise ValueError("give exactly one of K or state_poles to stabilize().")
+        if (L is None) == (observer_poles is None):
+            raise ValueError("give exactly one of L or observer_poles to stabilize().")
+        k = (
+            as_matrix("K", K, (1, n))
+            if K is not None
+            else readonly(_place("state_poles", self.A, self.B, state_poles))
+        )
+        ll = (
+            as_matrix("L", L, (n, 1))
+            if L is not None
+            else readonly(_place("observer_poles", self.A.T, self.C.T, observer_poles).T)
+        )
+        return StabilizedPlant(self, k, ll)
+
+    def output_injection(
+        self, F: ArrayLike | None = None, *, poles: Sequence[complex] | None = None
+    ) -> OutputInjection:
+        """The output-injection form of eqs. (3.81)–(3.83) with gain F (or poles of A − FC)."""
+        n = self.order
+        if (F is None) == (poles is None):
+            raise ValueError("give exactly one of F or poles to output_injection().")
+        f = (
+            as_matrix("F", F, (n, 1))
+            if F is not None
+            else readonly(_place("poles", self.A.T, self.C.T, poles).T)
+        )
+        return OutputInjection(self, f)
+
+
+def _place(
+    name: str, a: NDArray[np.float64], b: NDArray[np.float64], poles: Any
+) -> NDArray[np.float64]:
+    p = np.asarray(poles, dtype=complex).reshape(-1)
+    if p.size != a.shape[0]:
+        raise DimensionError(f"{name} must list {a.shape[0]} poles, got {p.size}.")
+    if not np.all(np.isfinite(p)):
+        raise DimensionError(f"{name} must be finite, got {p.tolist()!r}.")
+    try:
+        res = place_poles(a, b, p)
+    except ValueError as exc:
+        raise DimensionError(f"cannot place {name} = {p.tolist()!r}: {exc}") from exc
+    return np.asarray(res.gain_matrix, dtype=float)
+
+
+@dataclass(frozen=True, eq=False)
+class StabilizedPlant:
+    """An open-loop plant closed by observer-based state feedback, eqs. (3.43)–(3.49).
+
+    With the state error x̃ = x − x̂ (eq. 3.45) the loop has the states (x, x̃) and the
+    stable description of eq. (3.47): v → y is P1 of eq. (3.48) and d → y is P2 of
+    eq. (3.49). ``plant`` holds that stable realisation, ready for
+    :func:`afcsynth.reparameterize`.
+    """
+
+    open_loop: Plant
+    K: NDArray[np.float64]
+    L: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        self.plant.require_stable("the stabilised loop (eqs. 3.48–3.49)")
+
+    @property
+    def plant(self) -> Plant:
+        """The stable plant v → y (3.48), d → y (3.49) with states (x, x̃)."""
+        p, k, ll = self.open_loop, self.K, self.L
+        n = p.order
+        a = np.block([[p.A - p.B @ k, p.B @ k], [np.zeros((n, n)), p.A - ll @ p.C]])
+        b = np.vstack([p.B, np.zeros((n, 1))])
+        g = np.vstack([p.G, p.G - ll * p.J])
+        c = np.hstack([p.C - p.D * k, p.D * k])
+        return Plant(a, b, c, G=g, J=p.J, D=p.D)
+
+    @property
+    def state_poles(self) -> NDArray[np.complex128]:
+        """λ(A − BK)."""
+        p = self.open_loop
+        return np.asarray(np.linalg.eigvals(p.A - p.B @ self.K), dtype=complex)
+
+    @property
+    def observer_poles(self) -> NDArray[np.complex128]:
+        """λ(A − LC)."""
+        p = self.open_loop
+        return np.asarray(np.linalg.eigvals(p.A - self.L @ p.C), dtype=complex)
+
+
+@dataclass(frozen=True, eq=False)
+class OutputInjection:
+    """The output-injection form of eqs. (3.81)–(3.83).
+
+    ẋ = (A − FC)x + (B − FD)u + (G − FJ)d + F y gives
+    y − W1(s)u − W3(s)y = W2(s)d with W1, W2, W3 stable (eq. 3.83). ``plant`` is the
+    stable :class:`Plant` whose P1 is W1 and whose P2 is W2.
+    """
+
+    open_loop: Plant
+    F: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        self.plant.require_stable("the output-injection form (eq. 3.81)")
+
+    @property
+    def plant(self) -> Plant:
+        """The stable plant with P1 = W1 and P2 = W2 (eq. 3.82)."""
+        p, f = self.open_loop, self.F
+        return Plant(p.A - f @ p.C, p.B - f * p.D, p.C, G=p.G - f * p.J, J=p.J, D=p.D)
+
+    @property
+    def W1(self) -> control.StateSpace:
+        """W1(s) = C(sI − A + FC)⁻¹(B − FD) + D (eq. 3.82)."""
+        return self.plant.P1
+
+    @property
+    def W2(self) -> control.StateSpace:
+        """W2(s) = C(sI − A + FC)⁻¹(G − FJ) + J (eq. 3.82)."""
+        return self.plant.P2
+
+    @property
+    def W3(self) -> control.StateSpace:
+        """W3(s) = C(sI − A + FC)⁻¹F (eq. 3.82)."""
+        p = self.plant
+        return control.ss(p.A, self.F, p.C, [[0.0]])

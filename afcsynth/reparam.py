@@ -1,0 +1,249 @@
+"""The re-parameterisation of Section 3.3: M1, C_d, ψ1(t) and the equivalent disturbance θ.
+
+For a stable plant (3.8) and a harmonic basis, the steady-state response of P1 to the
+regressor is P1[φ(t)] = M1 φ(t) (eq. 3.14) with M1 of eq. (3.16); the filtered regressor
+is ψ1(t) = M1 φ(t) (eq. 3.23) and, in observer coordinates, ψ1ᵀ(t)θ = C_d x_d(t) with
+C_d of eq. (4.19). Lemma 3.2 turns a disturbance d entering through P2 and a reference r
+into one equivalent input disturbance d1 = φᵀθ with θ = M1⁻ᵀ(M2ᵀθ_d − θ_r).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from afcsynth._checks import as_vector, readonly
+from afcsynth.errors import AssumptionA33Error, AssumptionA34Error
+from afcsynth.harmonics import HarmonicBasis
+from afcsynth.plant import OutputInjection, Plant, StabilizedPlant
+from afcsynth.signals import PeriodicSignal, project
+
+__all__ = [
+    "A33_RTOL",
+    "DisturbanceModel",
+    "EstimatorModel",
+    "harmonic_matrix",
+    "harmonic_row",
+    "reparameterize",
+    "reparameterize_estimator",
+]
+
+A33_RTOL = 1e-10
+"""Default threshold: |P1(jω_k)| ≤ A33_RTOL · max_j |P1(jω_j)| counts as a zero (A3.3)."""
+
+
+def harmonic_matrix(gains: ArrayLike, basis: HarmonicBasis) -> NDArray[np.float64]:
+    """M of eq. (3.16) from the complex gains P(jω) at ``basis.frequencies``.
+
+    ``M = diag(p_0, [[p_kc, −p_ks], [p_ks, p_kc]], …)`` with p_kc + j p_ks = P(jω_k), so
+    that the steady-state response of P to φ(t) is M φ(t) (eq. 3.14).
+    """
+    g = np.asarray(gains, dtype=complex)
+    m = np.zeros((basis.size, basis.size))
+    off = 0
+    if basis.dc:
+        m[0, 0] = g[0].real
+        off = 1
+    for i in range(len(basis.harmonics)):
+        j = off + 2 * i
+        pc, ps = g[off + i].real, g[off + i].imag
+        m[j, j], m[j, j + 1] = pc, -ps
+        m[j + 1, j], m[j + 1, j + 1] = ps, pc
+    return readonly(m)
+
+
+def harmonic_row(gains: ArrayLike, basis: HarmonicBasis) -> NDArray[np.float64]:
+    """The row C_d = [p_0c, p_1c, p_1s, …] of eq. (4.19) from the gains at ``basis.frequencies``."""
+    g = np.asarray(gains, dtype=complex)
+    row = np.empty((1, basis.size))
+    off = 0
+    if basis.dc:
+        row[0, 0] = g[0].real
+        off = 1
+    row[0, off::2] = g[off:].real
+    row[0, off + 1 :: 2] = g[off:].imag
+    return readonly(row)
+
+
+def _check_nonzero(
+    gains: NDArray[np.complex128], basis: HarmonicBasis, rtol: float, name: str, assumption: str
+) -> None:
+    mags = np.abs(gains)
+    scale = float(mags.max()) if mags.size else 0.0
+    for k, w, mag in zip(basis.orders, basis.frequencies, mags, strict=True):
+        if mag == 0.0 or mag <= rtol * scale:
+            ratio = mag / scale if scale > 0 else 0.0
+            keep = [h for h in basis.orders if h != k]
+            remedy = (
+                "drop the DC term (dc=False)"
+                if k == 0
+                else f"drop harmonic {k} from the basis (harmonics={[h for h in keep if h]})"
+            )
+            msg = (
+                f"Assumption {assumption} fails at harmonic {k} (ω = {w:.6g} rad/s): "
+                f"|{name}(jω_{k})| = {mag:.3e}, {ratio:.1e} times the largest harmonic gain "
+                f"(threshold {rtol:g}). {name} has a zero at or near s = ±jω_{k}, so this "
+                f"harmonic cannot be produced at the output (Remark 3.1) and the {k}-th mode "
+                f"of (A_d, C_d) is unobservable. Either {remedy}, or change the plant."
+            )
+            cls = AssumptionA33Error if assumption == "A3.3" else AssumptionA34Error
+            raise cls(msg, harmonic=k)
+
+
+@dataclass(frozen=True, eq=False)
+class DisturbanceModel:
+    """The re-parameterised model of a stable plant on a harmonic basis (Section 3.3, 4.2).
+
+    Build it with :func:`reparameterize`. All arrays are read-only.
+
+    Attributes
+    ----------
+    plant : Plant
+        The (stable) plant, with P1 used in the regressor and P2 in Lemma 3.2.
+    basis : HarmonicBasis
+        Period, harmonic set and DC term.
+    p1, p2 : ndarray of complex
+        P1(jω_k), P2(jω_k) at ``basis.frequencies``.
+    """
+
+    plant: Plant
+    basis: HarmonicBasis
+    p1: NDArray[np.complex128]
+    p2: NDArray[np.complex128]
+
+    @cached_property
+    def M1(self) -> NDArray[np.float64]:
+        """M1 of eq. (3.16): P1[φ(t)] = M1 φ(t) in steady state."""
+        return harmonic_matrix(self.p1, self.basis)
+
+    @cached_property
+    def M2(self) -> NDArray[np.float64]:
+        """M2, the same matrix for P2 (proof of Lemma 3.2, eq. 3.19)."""
+        return harmonic_matrix(self.p2, self.basis)
+
+    @cached_property
+    def C_d(self) -> NDArray[np.float64]:
+        """C_d of eq. (4.19), a 1×n row: ψ1ᵀ(t)θ = C_d x_d(t) (eq. 4.18)."""
+        return harmonic_row(self.p1, self.basis)
+
+    @property
+    def A_d(self) -> NDArray[np.float64]:
+        """A_d of eq. (4.12)."""
+        return self.basis.A_d
+
+    @property
+    def F_d(self) -> NDArray[np.float64]:
+        """F_d of eq. (4.12)."""
+        return self.basis.F_d
+
+    @property
+    def size(self) -> int:
+        """Number of harmonic states n = 2N (+1)."""
+        return self.basis.size
+
+    @cached_property
+    def interpolation_bound(self) -> float:
+        """max_k 1/|P1(jω_k)|: no K_L can have ‖K_L‖∞ below it, since K_L(jω_k)P1(jω_k) = 1."""
+        return float(np.max(1.0 / np.abs(self.p1)))
+
+    def psi1(self, t: ArrayLike) -> NDArray[np.float64]:
+        """ψ1(t) = M1 φ(t) of eq. (3.23); shape ``t.shape + (n,)``."""
+        return np.asarray(self.basis.regressor(t) @ self.M1.T)
+
+    def equivalent_theta(
+        self, theta_d: ArrayLike | None = None, theta_r: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """θ = M1⁻ᵀ(M2ᵀθ_d − θ_r) of Lemma 3.2 from parameter vectors (eq. 2.4 order)."""
+        n = self.size
+        td = np.zeros(n) if theta_d is None else as_vector("theta_d", theta_d, n)
+        tr = np.zeros(n) if theta_r is None else as_vector("theta_r", theta_r, n)
+        return readonly(np.linalg.solve(self.M1.T, self.M2.T @ td - tr))
+
+    def equivalent_disturbance(
+        self, d: PeriodicSignal | None = None, r: PeriodicSignal | None = None
+    ) -> NDArray[np.float64]:
+        """θ of Lemma 3.2 for a disturbance signal ``d`` and a reference signal ``r``.
+
+        The signals' Fourier coefficients on the basis harmonics are computed exactly
+        (:func:`afcsynth.signals.project`); harmonics outside the basis are the residual
+        d̃ of eq. (3.54) and do not enter θ.
+        """
+        td = None if d is None else project(d, self.basis)
+        tr = None if r is None else project(r, self.basis)
+        return self.equivalent_theta(td, tr)
+
+
+def reparameterize(
+    plant: Plant | StabilizedPlant, basis: HarmonicBasis, *, a33_rtol: float = A33_RTOL
+) -> DisturbanceModel:
+    """Re-parameterise a stable plant on a harmonic basis (Section 3.3).
+
+    Parameters
+    ----------
+    plant : Plant or StabilizedPlant
+        A stable plant; an open-loop unstable one must be stabilised first
+        (:meth:`Plant.stabilize`, eqs. 3.43–3.49).
+    basis : HarmonicBasis
+        Period, harmonics and DC term.
+    a33_rtol : float
+        |P1(jω_k)| at or below ``a33_rtol`` times the largest harmonic gain counts as a
+        violation of Assumption A3.3.
+
+    Returns
+    -------
+    DisturbanceModel
+
+    Raises
+    ------
+    UnstablePlantError
+        If A has an eigenvalue with Re ≥ 0 (the message says how to stabilise it).
+    AssumptionA33Error
+        If P1(jω_k) = 0 or is negligible for some harmonic k; ``.harmonic`` names it.
+
+    Examples
+    --------
+    >>> from afcsynth import HarmonicBasis, Plant
+    >>> p = Plant.from_tf(([1, 2, -24], [1, 9, 26, 24]))
+    >>> model = reparameterize(p, HarmonicBasis(10.0, 3))
+    >>> [round(float(x), 4) for x in model.C_d[0]]
+    [-1.0, -0.707, 0.6178, -0.167, 0.7803, 0.2046, 0.6126]
+    """
+    stable = plant.plant if isinstance(plant, StabilizedPlant) else plant
+    stable.require_stable()
+    p1 = readonly(stable.p1(basis.frequencies), complex)
+    _check_nonzero(p1, basis, a33_rtol, "P1", "A3.3")
+    p2 = readonly(stable.p2(basis.frequencies), complex)
+    return DisturbanceModel(stable, basis, p1, p2)
+
+
+@dataclass(frozen=True, eq=False)
+class EstimatorModel:
+    """The regressor of the adaptive disturbance estimator, eqs. (3.83)–(3.87).
+
+    ψ2(t) = M_W2 φ(t) (eq. 3.85) is the steady-state response of W2 to φ.
+    """
+
+    injection: OutputInjection
+    basis: HarmonicBasis
+    w2: NDArray[np.complex128]
+
+    @cached_property
+    def M_W2(self) -> NDArray[np.float64]:
+        """The harmonic matrix of W2 (eq. 3.16 applied to W2)."""
+        return harmonic_matrix(self.w2, self.basis)
+
+    def psi2(self, t: ArrayLike) -> NDArray[np.float64]:
+        """ψ2(t) of eq. (3.85)."""
+        return np.asarray(self.basis.regressor(t) @ self.M_W2.T)
+
+
+def reparameterize_estimator(
+    injection: OutputInjection, basis: HarmonicBasis, *, rtol: float = A33_RTOL
+) -> EstimatorModel:
+    """Regressor data of the disturbance estimator (3.87), checking Assumption A3.4."""
+    w2 = readonly(injection.plant.p2(basis.frequencies), complex)
+    _check_nonzero(w2, basis, rtol, "W2", "A3.4")
+    return EstimatorModel(injection, basis, w2)

@@ -1,0 +1,23 @@
+"""Shared fixtures: the thesis's plants."""
+
+from __future__ import annotations
+
+import pytest
+
+import afcsynth as afc
+
+# Examples 3.2-4.3: P1 = (s+6)(s-4)/((s+2)(s+3)(s+4)), P2 = (s+1)(s-1)/(same)
+P1_NMP = ([1.0, 2.0, -24.0], [1.0, 9.0, 26.0, 24.0])
+P2_NMP = ([1.0, 0.0, -1.0], [1.0, 9.0, 26.0, 24.0])
+TRAPEZOID = afc.PiecewiseLinearSignal([0.0, 2.5, 7.5, 10.0], [0.0, 2.0, 2.0, 0.0])  # (3.39)
+TRIANGLE = afc.PiecewiseLinearSignal([0.0, 5.0, 10.0], [-3.0, 3.0, -3.0])  # (3.40)
+
+
+@pytest.fixture
+def nmp_plant() -> afc.Plant:
+    return afc.Plant.from_tf(P1_NMP)
+
+
+@pytest.fixture
+def nmp_plant_p2() -> afc.Plant:
+    return afc.Plant.from_tf(P1_NMP, P2_NMP)
