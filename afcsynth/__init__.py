@@ -17,7 +17,9 @@ from afcsynth.errors import (
     SpecError,
     UnobservablePairError,
     UnstablePlantError,
+    UnsupportedSystemError,
 )
+from afcsynth.norms import hinf_norm, sigma_max
 from afcsynth.harmonics import HarmonicBasis
 from afcsynth.plant import OutputInjection, Plant, StabilizedPlant
 from afcsynth.reparam import (
@@ -52,9 +54,12 @@ __all__ = [
     "StabilizedPlant",
     "UnobservablePairError",
     "UnstablePlantError",
+    "UnsupportedSystemError",
     "__version__",
+    "hinf_norm",
     "load_spec",
     "project",
     "reparameterize",
     "reparameterize_estimator",
+    "sigma_max",
 ]

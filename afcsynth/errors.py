@@ -15,10 +15,13 @@ __all__ = [
     "DimensionError",
     "HarmonicSetError",
     "ImproperSystemError",
+    "InfeasibleBoundError",
     "NonFiniteError",
     "SpecError",
+    "SynthesisError",
     "UnobservablePairError",
     "UnstablePlantError",
+    "UnsupportedSystemError",
 ]
 
 
@@ -76,3 +79,31 @@ class SpecError(AfcsynthError, ValueError):
     def __init__(self, message: str, field: str | None = None) -> None:
         super().__init__(f"{field}: {message}" if field else message)
         self.field = field
+
+
+class InfeasibleBoundError(AfcsynthError, ValueError):
+    """A requested bound ‖K_L‖∞ < 1/β is impossible, or the solver proved it infeasible.
+
+    ``requested`` is the bound asked for (1/β, or γ), ``floor`` the interpolation bound
+    max_k 1/|P̄1(jω_k)| that no gain can beat (K_L(jω_k)P̄1(jω_k) = 1).
+    """
+
+    def __init__(self, message: str, requested: float, floor: float) -> None:
+        super().__init__(message)
+        self.requested = requested
+        self.floor = floor
+
+
+class SynthesisError(AfcsynthError, RuntimeError):
+    """A synthesis failed numerically (solver error, inaccurate or ill-conditioned result).
+
+    ``status`` is the typed outcome (see :class:`afcsynth.synthesis.Status`).
+    """
+
+    def __init__(self, message: str, status: str) -> None:
+        super().__init__(message)
+        self.status = status
+
+
+class UnsupportedSystemError(AfcsynthError, ValueError):
+    """A system the routines cannot handle: discrete time, complex data, an unknown type."""
