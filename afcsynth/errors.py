@@ -17,6 +17,7 @@ __all__ = [
     "ImproperSystemError",
     "InfeasibleBoundError",
     "NonFiniteError",
+    "SimulationError",
     "SpecError",
     "SynthesisError",
     "UnobservablePairError",
@@ -107,3 +108,14 @@ class SynthesisError(AfcsynthError, RuntimeError):
 
 class UnsupportedSystemError(AfcsynthError, ValueError):
     """A system the routines cannot handle: discrete time, complex data, an unknown type."""
+
+
+class SimulationError(AfcsynthError, RuntimeError):
+    """A simulation could not be completed (the ODE solver failed, or the loop diverged).
+
+    ``status`` is the solver's message.
+    """
+
+    def __init__(self, message: str, status: str = "") -> None:
+        super().__init__(message)
+        self.status = status

@@ -1,0 +1,157 @@
+"""Eigenvalue assignment of the DOB-AFC gain L_d (thesis Example 4.3) and of the augmented
+unknown-input disturbance observer (eqs. 4.13–4.14, Example 4.2)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import linear_sum_assignment
+from scipy.signal import place_poles
+
+from afcsynth._checks import readonly
+from afcsynth.errors import DimensionError
+from afcsynth.reparam import DisturbanceModel
+from afcsynth.synthesis._common import as_poles, positive
+from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
+
+__all__ = ["AugmentedObserverDesign", "default_poles", "place", "uido"]
+
+
+def default_poles(model: DisturbanceModel, sigma: float | None = None) -> NDArray[np.complex128]:
+    """The default pole rule: −σ for the DC state and −σ ± jω_k for each harmonic.
+
+    With σ = ω_1 = 2π/T (the default) this is the choice of Example 4.3,
+    {−ω, −ω ± jω, −ω ± j2ω, −ω ± j3ω}: every mode converges at the same rate σ while
+    keeping its own frequency.
+    """
+    s = model.basis.fundamental if sigma is None else positive("sigma", sigma)
+    poles: list[complex] = [complex(-s)] if model.basis.dc else []
+    for w in model.basis.omega:
+        poles += [complex(-s, w), complex(-s, -w)]
+    return np.array(poles)
+
+
+def _place(
+    a: NDArray[np.float64], c: NDArray[np.float64], poles: NDArray[np.complex128]
+) -> tuple[NDArray[np.float64], Diagnostics]:
+    start = time.perf_counter()
+    try:
+        res = place_poles(a.T, c.T, poles)
+    except ValueError as exc:
+        raise DimensionError(f"pole placement failed for poles {poles.tolist()!r}: {exc}") from exc
+    gain = np.asarray(res.gain_matrix, dtype=float).T
+    achieved = np.linalg.eigvals(a - gain @ c)
+    dist = np.abs(achieved[:, None] - poles[None, :]) / np.maximum(1.0, np.abs(poles))[None, :]
+    rows, cols = linear_sum_assignment(dist)
+    err = float(np.max(dist[rows, cols]))
+    diag = Diagnostics(
+        status=Status.CLOSED_FORM,
+        solver="scipy.signal.place_poles",
+        solve_time=time.perf_counter() - start,
+        iterations=int(res.nb_iter),
+        message=f"largest relative pole error {err:.2e}",
+        extra={
+            "rtol": float(res.rtol),
+            "computed_poles": [[p.real, p.imag] for p in np.asarray(res.computed_poles)],
+            "achieved_poles": [[p.real, p.imag] for p in achieved],
+            "max_relative_pole_error": err,
+            "gain_norm": float(np.linalg.norm(gain)),
+        },
+    )
+    return gain, diag
+
+
+def place(
+    model: DisturbanceModel, poles: Sequence[complex] | None = None, *, sigma: float | None = None
+) -> GainDesign:
+    """L_d by eigenvalue assignment: λ(A_d − L_d C_d) = ``poles`` (eq. 4.21).
+
+    Parameters
+    ----------
+    model : DisturbanceModel
+    poles : sequence of complex, optional
+        n = 2N(+1) poles, conjugate-closed, Re < 0. Default: :func:`default_poles`.
+    sigma : float, optional
+        Decay rate of the default rule (ignored when ``poles`` is given).
+
+    Returns
+    -------
+    GainDesign
+        Diagnostics keep scipy's ``rtol``, ``nb_iter``, ``computed_poles`` and the poles
+        actually achieved by the returned gain. No certificate: eigenvalue assignment
+        makes no robustness claim (see :func:`afcsynth.certificate.certify_gain`).
+
+    Examples
+    --------
+    >>> import afcsynth as afc
+    >>> m = afc.reparameterize(afc.Plant.from_tf(([1, 2, -24], [1, 9, 26, 24])),
+    ...                        afc.HarmonicBasis(10.0, 3))
+    >>> [round(float(x), 4) for x in place(m).L[:, 0]]
+    [-1.7453, -3.5941, 0.5483, -3.868, 0.5144, -3.3161, -0.9722]
+    """
+    p = default_poles(model, sigma) if poles is None else as_poles("poles", poles, model.size)
+    gain, diag = _place(model.A_d, model.C_d, p)
+    params = {"poles": p.tolist(), "sigma": sigma}
+    return GainDesign(model, readonly(gain), "place", params, diag)
+
+
+@dataclass(frozen=True, eq=False)
+class AugmentedObserverDesign:
+    """The unknown-input disturbance observer of eqs. (4.13)–(4.14).
+
+    The plant (4.9) ẋ = Ax + B(u + d1), e = Cx + D(u + d1) is augmented with the
+    disturbance generator (4.11); ``L`` stabilises A_aug − L C_aug (4.14).
+    """
+
+    model: DisturbanceModel
+    A_aug: NDArray[np.float64]
+    B_aug: NDArray[np.float64]
+    C_aug: NDArray[np.float64]
+    L: NDArray[np.float64]
+    diagnostics: Diagnostics
+
+    @property
+    def L_x(self) -> NDArray[np.float64]:
+        """The plant-state part of L."""
+        return self.L[: self.model.plant.order]
+
+    @property
+    def L_d(self) -> NDArray[np.float64]:
+        """The disturbance-state part of L."""
+        return self.L[self.model.plant.order :]
+
+    @property
+    def poles(self) -> NDArray[np.complex128]:
+        """λ(A_aug − L C_aug)."""
+        return np.asarray(np.linalg.eigvals(self.A_aug - self.L @ self.C_aug), dtype=complex)
+
+
+def uido(model: DisturbanceModel, poles: Sequence[complex]) -> AugmentedObserverDesign:
+    """Gain of the unknown-input disturbance observer (4.13) by eigenvalue assignment.
+
+    Parameters
+    ----------
+    model : DisturbanceModel
+        Supplies the plant realisation (A, B, C, D) and (A_d, F_d).
+    poles : sequence of complex
+        n_plant + n poles of the augmented error matrix (4.14).
+
+    Notes
+    -----
+    The gain depends on the plant's state coordinates; afcsynth's ``Plant.from_tf`` uses
+    the observer canonical form, which reproduces the gain printed in Example 4.2.
+    """
+    plant = model.plant
+    n, m = plant.order, model.size
+    a_aug = np.block([[plant.A, plant.B @ model.F_d], [np.zeros((m, n)), model.A_d]])
+    b_aug = np.vstack([plant.B, np.zeros((m, 1))])
+    c_aug = np.hstack([plant.C, plant.D * model.F_d])
+    p = as_poles("poles", poles, n + m)
+    gain, diag = _place(a_aug, c_aug, p)
+    return AugmentedObserverDesign(
+        model, readonly(a_aug), readonly(b_aug), readonly(c_aug), readonly(gain), diag
+    )

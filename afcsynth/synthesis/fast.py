@@ -1,0 +1,296 @@
+"""Closed-form H∞ synthesis of L_d for the shifted bounded real lemma (no SDP solver).
+
+For the shifted formulation (decay α > 0) the LMI in (P, Y = P L_d) reads, after a Schur
+complement, A_αᵀP + PA_α − C_dᵀYᵀ − YC_d + YYᵀ/γ + F_dᵀF_d/γ ≺ 0 with A_α = A_d + αI.
+Completing the square, YYᵀ/γ − YC_d − C_dᵀYᵀ = (Y − γC_dᵀ)(Y − γC_dᵀ)ᵀ/γ − γC_dᵀC_d, so the
+best Y is γC_dᵀ and what is left is A_αᵀP + PA_α ≺ γC_dᵀC_d − F_dᵀF_d/γ. Because every
+eigenvalue of A_α has real part α > 0, the Lyapunov map P ↦ A_αᵀP + PA_α has a positive
+inverse 𝓛 (𝓛(Q) = ∫₀^∞ e^{−A_αᵀt} Q e^{−A_αt} dt), hence a P ≻ 0 exists exactly when
+
+    γ X_C − X_F / γ ≻ 0,     X_C = 𝓛(C_dᵀC_d),  X_F = 𝓛(F_dᵀF_d),
+
+i.e. γ² > λ_max(X_F, X_C), a generalised symmetric eigenvalue problem. The infimum
+γ*(α) = √λ_max is in general approached only as ‖L_d‖ → ∞ (for the DC mode alone,
+γ*(α) = 1/|P̄1(0)| for every α), so a design takes γ slightly above it, where
+P = γX_C − X_F/γ − εI/(2α) ≻ 0 and L_d = γP⁻¹C_dᵀ.
+
+A_d is block diagonal with 2×2 rotation blocks, so A_α = VΛVᴴ with a block-diagonal
+unitary V; both Lyapunov equations are then solved entrywise,
+X̃_ij = Q̃_ij / (λ̄_i + λ_j), in O(n²) operations — the 401-state model of N = 200
+harmonics takes milliseconds.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import eigh
+from scipy.optimize import brentq
+
+from afcsynth._checks import readonly
+from afcsynth.certificate import Certificate
+from afcsynth.errors import InfeasibleBoundError, SynthesisError
+from afcsynth.reparam import DisturbanceModel
+from afcsynth.synthesis._common import positive
+from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
+from afcsynth.synthesis.lmi import DEFAULT_BACKOFF
+
+__all__ = ["ShiftedGramians", "hinf_fast", "shifted_gramians", "shifted_infimum"]
+
+
+def _unitary_blocks(
+    model: DisturbanceModel,
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """V (block-diagonal unitary) and the eigenvalues λ_k = jω (no shift) with A_d = VΛVᴴ."""
+    n = model.size
+    v = np.zeros((n, n), dtype=complex)
+    lam = np.zeros(n, dtype=complex)
+    off = 0
+    if model.basis.dc:
+        v[0, 0] = 1.0
+        off = 1
+    r = 1.0 / math.sqrt(2.0)
+    for i, w in enumerate(model.basis.omega):
+        j = off + 2 * i
+        v[j, j], v[j, j + 1] = r, r
+        v[j + 1, j], v[j + 1, j + 1] = 1j * r, -1j * r
+        lam[j], lam[j + 1] = 1j * w, -1j * w
+    return v, lam
+
+
+def _lyap(
+    v: NDArray[np.complex128], lam: NDArray[np.complex128], row: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """𝓛(rowᵀ row) for A_α = V diag(lam) Vᴴ: the solution of A_αᵀX + XA_α = rowᵀrow."""
+    c = row @ v  # 1×n
+    xt = np.conj(c).T @ c / (np.conj(lam)[:, None] + lam[None, :])
+    x = v @ xt @ np.conj(v).T
+    return np.asarray((x.real + x.real.T) / 2)
+
+
+@dataclass(frozen=True)
+class ShiftedGramians:
+    """X_C = 𝓛(C_dᵀC_d), X_F = 𝓛(F_dᵀF_d) for the shift α, and γ*(α) = √λ_max(X_F, X_C)."""
+
+    alpha: float
+    X_C: NDArray[np.float64]
+    X_F: NDArray[np.float64]
+    gamma_inf: float
+
+
+def shifted_gramians(model: DisturbanceModel, alpha: float) -> ShiftedGramians:
+    """The two Lyapunov solutions and the infimum γ*(α) of the shifted formulation."""
+    a = positive("decay", alpha)
+    v, lam = _unitary_blocks(model)
+    lam = lam + a
+    xc = _lyap(v, lam, model.C_d)
+    xf = _lyap(v, lam, model.F_d)
+    scale = 1.0 / np.sqrt(np.diag(xc))
+    sxc = xc * scale[:, None] * scale[None, :]
+    sxf = xf * scale[:, None] * scale[None, :]
+    try:
+        top = eigh(sxf, sxc, eigvals_only=True, subset_by_index=[model.size - 1, model.size - 1])
+    except np.linalg.LinAlgError as exc:
+        raise SynthesisError(
+            f"X_C is not numerically positive definite at decay {a:g}: (A_d, C_d) is too "
+            "close to unobservable, or the decay is far above the harmonic spacing",
+            Status.ILL_CONDITIONED.value,
+        ) from exc
+    return ShiftedGramians(a, readonly(xc), readonly(xf), float(math.sqrt(max(top[0], 0.0))))
+
+
+def shifted_infimum(model: DisturbanceModel, alpha: float) -> float:
+    """γ*(α): no gain has sup_{Re s ≥ −α} |K_L(s)| below it (and every larger γ is reachable)."""
+    return shifted_gramians(model, alpha).gamma_inf
+
+
+_MAX_RECOVERIES = 6
+_ROUNDING_SAFETY = 10.0
+
+
+def _lyapunov_matrix(
+    model: DisturbanceModel, gram: ShiftedGramians, g: float
+) -> tuple[NDArray[np.float64], float, float]:
+    """P = γX_C − X_F/γ − (λ_min/2)I, the LMI margin ε it leaves, and the margin needed.
+
+    The Schur-complemented shifted LMI equals −εI with ε = λ_min·α in exact arithmetic.
+    Forming the LMI in floating point perturbs it by about n·u·(2‖A_α‖‖P‖ + γ‖C_d‖² +
+    ‖F_d‖²/γ); a margin below a safety multiple of that could not be certified.
+    """
+    n = model.size
+    p_nom = g * gram.X_C - gram.X_F / g
+    eig = np.linalg.eigvalsh(p_nom)
+    lam_min, lam_max = float(eig[0]), float(eig[-1])
+    alpha = gram.alpha
+    p = p_nom - 0.5 * lam_min * np.eye(n)
+    eps = lam_min * alpha
+    norm_a = float(np.max(model.basis.frequencies)) + alpha
+    scale = 2 * norm_a * lam_max + g * float(np.sum(model.C_d**2)) + n / g
+    needed = _ROUNDING_SAFETY * n * np.finfo(float).eps * scale
+    return (p + p.T) / 2, eps, needed
+
+
+def _max_decay(model: DisturbanceModel, target: float) -> float:
+    """The largest α with γ*(α) ≤ target (γ*(α) is non-decreasing in α)."""
+    lo = 1e-9 * model.basis.fundamental
+    if shifted_infimum(model, lo) >= target:
+        raise InfeasibleBoundError(
+            f"no decay rate α > 0 admits a shifted-LMI gain with ‖K_L‖∞ < {target:.6g} "
+            f"(γ*(0+) = {shifted_infimum(model, lo):.6g}); the interpolation bound is "
+            f"{model.interpolation_bound:.6g}",
+            requested=target,
+            floor=model.interpolation_bound,
+        )
+    hi = model.basis.fundamental
+    while shifted_infimum(model, hi) < target:
+        lo, hi = hi, 2 * hi
+        if hi > 1e6 * model.basis.fundamental:
+            return hi
+    return float(
+        brentq(lambda a: shifted_infimum(model, a) - target, lo, hi, xtol=1e-12, rtol=1e-10)
+    )
+
+
+def hinf_fast(
+    model: DisturbanceModel,
+    decay: float | None = None,
+    *,
+    beta: float | None = None,
+    gamma: float | None = None,
+    backoff: float = DEFAULT_BACKOFF,
+) -> GainDesign:
+    """H∞ gain for the shifted bounded real lemma, in closed form (no SDP).
+
+    The same modes and back-off semantics as :func:`afcsynth.synthesis.hinf` with the
+    shifted formulation, so the two agree on γ*(α) and on the design bound.
+
+    Modes
+    -----
+    ``hinf_fast(model, decay=α)``
+        Minimise the bound at decay α: design bound γ_b = γ*(α)(1 + backoff).
+    ``hinf_fast(model, decay=α, beta=β)`` or ``gamma=γ``
+        Design bound γ_b = (1/β)/(1 + backoff) (or γ itself) at decay α, if above γ*(α).
+    ``hinf_fast(model, beta=β)``
+        Maximise the decay subject to ‖K_L‖∞ < 1/β: α is the largest decay with
+        γ*(α)(1 + backoff) ≤ γ_b = (1/β)/(1 + backoff).
+
+    Returns
+    -------
+    GainDesign
+        With a ``shifted`` certificate (P, γ, α); ``diagnostics.extra["gamma_inf"]`` is the
+        infimum γ*(α).
+
+    Raises
+    ------
+    InfeasibleBoundError
+        If 1/β is at or below the interpolation bound, or below γ*(α) for the asked decay.
+    """
+    start = time.perf_counter()
+    floor = model.interpolation_bound
+    if beta is not None and gamma is not None:
+        raise ValueError("give at most one of beta and gamma to hinf_fast().")
+    target = None
+    bo = positive("backoff", backoff)
+    if beta is not None:
+        target = 1.0 / positive("beta", beta)
+    elif gamma is not None:
+        target = positive("gamma", gamma)
+    if target is not None and target <= floor:
+        raise InfeasibleBoundError(
+            f"‖K_L‖∞ < {target:.6g} is impossible: K_L(jω_k)P̄1(jω_k) = 1 at every harmonic, "
+            f"so ‖K_L‖∞ ≥ max_k 1/|P̄1(jω_k)| = {floor:.6g} (the interpolation bound). "
+            f"Allow a larger uncertainty bound 1/β > {floor:.6g} or drop the harmonics where "
+            "|P̄1| is small.",
+            requested=target,
+            floor=floor,
+        )
+    if decay is None:
+        if target is None:
+            raise ValueError("hinf_fast() needs a decay rate, a bound (beta or gamma), or both.")
+        alpha = _max_decay(model, target / (1.0 + bo) ** 2)
+    else:
+        alpha = positive("decay", decay)
+    design = None if target is None else (target / (1.0 + bo) if beta is not None else target)
+    notes: list[str] = []
+    last_ratio = 0.0
+    for _ in range(_MAX_RECOVERIES):
+        gram = shifted_gramians(model, alpha)
+        if design is None:
+            g = gram.gamma_inf * (1.0 + bo)
+        elif design <= gram.gamma_inf:
+            raise InfeasibleBoundError(
+                f"at decay α = {alpha:.6g} the shifted LMI cannot give ‖K_L‖∞ < {design:.6g}: "
+                f"its infimum is γ*(α) = {gram.gamma_inf:.6g} (interpolation bound "
+                f"{floor:.6g}). Lower the decay or allow a larger bound.",
+                requested=design,
+                floor=floor,
+            )
+        else:
+            g = design
+        p, eps, needed = _lyapunov_matrix(model, gram, g)
+        if eps >= needed:
+            break
+        ratio = eps / needed
+        if notes and ratio < 2.0 * last_ratio:
+            break  # backing off does not help: the Gramians themselves are ill-conditioned
+        last_ratio = ratio
+        # The margin is below what rounding in forming the LMI can hide: back off soundly.
+        if design is None:
+            bo *= 4.0
+            notes.append(f"backoff raised to {bo:.3g}")
+        elif decay is None:
+            alpha *= 0.9
+            notes.append(f"decay lowered to {alpha:.6g}")
+        else:
+            break
+    if eps < needed:
+        raise SynthesisError(
+            f"the closed-form Lyapunov matrix has margin {eps:.2e}, below the {needed:.2e} that "
+            "floating-point rounding in the LMI could hide, so no certificate would hold "
+            f"({'; '.join(notes) or 'no recovery possible'}). The decay is large against the "
+            "harmonic spacing ω_1 for this many harmonics: lower the decay rate.",
+            Status.ILL_CONDITIONED.value,
+        )
+    gain = g * np.linalg.solve(p, model.C_d.T)
+    cond = float(np.linalg.cond(p))
+    status = Status.CLOSED_FORM
+    plant = model.plant
+    cert = Certificate(
+        A=plant.A,
+        B=plant.B,
+        C=plant.C,
+        D=plant.D,
+        period=model.basis.period,
+        harmonics=model.basis.harmonics,
+        dc=model.basis.dc,
+        L=readonly(gain),
+        gamma=float(g),
+        alpha=float(alpha),
+        formulation="shifted",
+        P=readonly(p),
+        method="hinf_fast",
+    )
+    diag = Diagnostics(
+        status=status,
+        solver="closed form (two Lyapunov equations + generalised eigenvalue)",
+        solve_time=time.perf_counter() - start,
+        strictness=eps,
+        message=(
+            f"gamma*(alpha) = {gram.gamma_inf:.10g}; design bound {g:.10g}; cond(P) = {cond:.2e}"
+            + "".join(f"; {n}" for n in notes)
+        ),
+        extra={
+            "gamma_inf": gram.gamma_inf,
+            "gamma": g,
+            "decay": alpha,
+            "cond_P": cond,
+            "interpolation_bound": floor,
+            "recoveries": notes,
+        },
+    )
+    params = {"decay": decay, "beta": beta, "gamma": gamma, "backoff": bo}
+    return GainDesign(model, readonly(gain), "hinf_fast", params, diag, cert)

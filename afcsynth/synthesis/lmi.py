@@ -1,0 +1,475 @@
+"""LMI/H∞ synthesis of the DOB-AFC gain L_d with cvxpy and Clarabel.
+
+The error system of the DOB-AFC observer (4.22) is ẋ = (A_d − L_dC_d)x + L_d w,
+z = F_d x, whose transfer function is K_L of eq. (4.33). The bounded real lemma (BRL) in
+the γ-linear form, with the change of variable Y = P L_d, is linear in (P, Y, γ):
+
+    [[A_dᵀP + PA_d − C_dᵀYᵀ − YC_d (+ 2αP), Y, F_dᵀ],
+     [Yᵀ,                                  −γ, 0   ],
+     [F_d,                                 0,  −γ  ]] ≺ 0,   P ≻ 0.
+
+``shifted``   adds 2αP inside the BRL (the BRL of A_L + αI): one LMI proves both
+              ‖K_L‖∞ < γ and Re λ(A_L) < −α.
+``unshifted`` the BRL without the shift plus the decay LMI A_LᵀP + PA_L + 2αP ≺ 0 on the
+              same P. The shifted LMI implies both unshifted ones, so the shifted
+              formulation is the more conservative: for the same α its optimal γ is never
+              smaller (it bounds |K_L| on the whole half-plane Re s ≥ −α, not only on the
+              imaginary axis).
+``weighted``  ‖W K_L‖∞ < γ for a stable weight W (robustness to |Δ(jω)| ≤ |W(jω)| needs
+              γ < 1): the BRL of the cascade with a block-diagonal P = diag(P₁, P₂) — the
+              structure that keeps the problem linear, at the price of some conservatism —
+              plus the decay LMI on P₁.
+
+Strictness: the infimum γ* is found with the non-strict LMIs (its value is all that is
+used); the design at γ_b = γ*(1 + backoff) then maximises a margin t with every "≺ 0"
+imposed as "⪯ −tI", "P ≻ 0" as "P ⪰ tI" and t ≥ ε = 10 × Clarabel's feasibility
+tolerance, on a normalised problem (time scaled by the largest harmonic frequency, C_d
+by its norm); the achieved margin is recorded in the diagnostics.
+Only a result with solver status ``optimal`` yields a certificate, and only one that
+passes :func:`afcsynth.certificate.verify_certificate` is called certified.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import control
+import cvxpy as cp
+import numpy as np
+from numpy.typing import NDArray
+
+from afcsynth._checks import readonly
+from afcsynth.certificate import Certificate
+from afcsynth.errors import DimensionError, InfeasibleBoundError, SynthesisError, UnstablePlantError
+from afcsynth.reparam import DisturbanceModel
+from afcsynth.synthesis._common import positive
+from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
+
+__all__ = ["SOLVER_TOL", "STRICTNESS", "hinf", "lmi_infimum", "weight_state_space"]
+
+SOLVER_TOL = 1e-8
+"""Clarabel's primal/dual feasibility and gap tolerances used here."""
+STRICTNESS = 10 * SOLVER_TOL
+"""ε of the strict inequalities on the normalised problem."""
+COND_LIMIT = 1e12
+"""Largest condition number of P for which L_d = P⁻¹Y is trusted."""
+P_BOUND = 1e6
+"""Upper bound on P (normalised problem) in the margin-maximising stage, keeping it bounded."""
+DEFAULT_BACKOFF = 1e-2
+"""Relative gap kept between the design bound and the LMI infimum (and below 1/β)."""
+
+Formulation = Literal["shifted", "unshifted"]
+
+_STATUS = {
+    cp.OPTIMAL: Status.OPTIMAL,
+    cp.OPTIMAL_INACCURATE: Status.OPTIMAL_INACCURATE,
+    cp.INFEASIBLE: Status.INFEASIBLE,
+    cp.INFEASIBLE_INACCURATE: Status.INFEASIBLE_INACCURATE,
+    cp.USER_LIMIT: Status.USER_LIMIT,
+    cp.UNBOUNDED: Status.SOLVER_ERROR,
+    cp.UNBOUNDED_INACCURATE: Status.SOLVER_ERROR,
+}
+
+
+def weight_state_space(weight: Any) -> tuple[NDArray[np.float64], ...]:
+    """(A_w, B_w, C_w, D_w) of a stable SISO weight given as control object or (num, den)."""
+    if isinstance(weight, control.StateSpace | control.TransferFunction):
+        sys = control.ss(weight)
+    else:
+        try:
+            num, den = weight
+            sys = control.ss(control.tf(np.atleast_1d(num), np.atleast_1d(den)))
+        except (TypeError, ValueError) as exc:
+            raise DimensionError(
+                f"weight must be a control system or a (num, den) pair, got {weight!r}."
+            ) from exc
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        raise DimensionError("weight must be SISO.")
+    a = np.atleast_2d(np.asarray(sys.A, dtype=float))
+    if a.size and np.max(np.linalg.eigvals(a).real) >= 0:
+        raise UnstablePlantError(
+            "the weight W must be stable (its poles need Re < 0) for ‖W K_L‖∞ to be finite."
+        )
+    mats = (a, np.asarray(sys.B, float), np.asarray(sys.C, float), np.asarray(sys.D, float))
+    return tuple(readonly(m) for m in mats)
+
+
+@dataclass(frozen=True)
+class _Scaling:
+    """Normalisation s = ω_s s', C_d = c C'. Physical L_d = (ω_s/c)L', P = k P'."""
+
+    omega: float
+    c: float
+
+
+@dataclass(frozen=True)
+class _Solution:
+    status: Status
+    gamma: float  # physical bound (‖K_L‖∞ or ‖W K_L‖∞)
+    L: NDArray[np.float64] | None
+    P: NDArray[np.float64] | None
+    cond_P: float
+    solve_time: float
+    iterations: int | None
+    message: str
+    margin: float = STRICTNESS
+
+
+def _scaling(model: DisturbanceModel) -> _Scaling:
+    omega = float(max(np.max(model.basis.frequencies), model.basis.fundamental))
+    return _Scaling(omega, float(np.linalg.norm(model.C_d)))
+
+
+def _solve(
+    model: DisturbanceModel,
+    alpha: float,
+    formulation: str,
+    weight: tuple[NDArray[np.float64], ...] | None,
+    sc: _Scaling,
+    gamma_fixed: float | None = None,
+) -> _Solution:
+    """Minimise γ (``gamma_fixed`` None) or, at a fixed γ, maximise the strictness margin t.
+
+    The second form centres (P, Y) away from the boundary of the feasible set, where the
+    minimum-γ point lies and L_d = P⁻¹Y grows without bound (see afcsynth.synthesis.fast).
+    """
+    n = model.size
+    a = model.A_d / sc.omega
+    c = model.C_d / sc.c
+    f = model.F_d
+    al = alpha / sc.omega
+    p = cp.Variable((n, n), symmetric=True)
+    y = cp.Variable((n, 1))
+    if gamma_fixed is None:
+        g: Any = cp.Variable()
+        eps: Any = 0.0  # the infimum: non-strict; the design stage below supplies the margin
+        objective: Any = cp.Minimize(g)
+        extra_cons = []
+    else:
+        g = gamma_fixed * (sc.c if weight is None else 1.0)
+        eps = cp.Variable()
+        objective = cp.Maximize(eps)
+        extra_cons = [eps >= STRICTNESS, p << P_BOUND * np.eye(n)]
+    core = a.T @ p + p @ a - c.T @ y.T - y @ c
+    decay = core + 2 * al * p
+    cons = [p >> eps * np.eye(n), *extra_cons]
+    if weight is None:
+        x = decay if formulation == "shifted" else core
+        blocks = [
+            [x, y, f.T],
+            [y.T, -g * np.eye(1), np.zeros((1, 1))],
+            [f, np.zeros((1, 1)), -g * np.eye(1)],
+        ]
+        size = n + 2
+        pw: Any = None
+    else:
+        pw = None
+        aw, bw, cw, dw = weight
+        m = aw.shape[0]
+        aw, bw = aw / sc.omega, bw / sc.omega
+        cw, dw = cw / sc.c, dw / sc.c
+        if m:
+            pw = cp.Variable((m, m), symmetric=True)
+            cons.append(pw >> eps * np.eye(m))
+            if gamma_fixed is not None:
+                cons.append(pw << P_BOUND * np.eye(m))
+            x21 = pw @ bw @ f
+            x22 = pw @ aw + aw.T @ pw
+            x = cp.bmat([[core, x21.T], [x21, x22]])
+            ycl: Any = cp.vstack([y, np.zeros((m, 1))])
+            ccl = np.hstack([dw @ f, cw])
+        else:  # a static weight: ‖D_w K_L‖∞
+            x, ycl, ccl = core, y, dw @ f
+        blocks = [
+            [x, ycl, ccl.T],
+            [ycl.T, -g * np.eye(1), np.zeros((1, 1))],
+            [ccl, np.zeros((1, 1)), -g * np.eye(1)],
+        ]
+        size = n + m + 2
+    brl = cp.bmat(blocks)
+    cons.append((brl + brl.T) / 2 << -eps * np.eye(size))
+    if formulation != "shifted" or weight is not None:
+        cons.append((decay + decay.T) / 2 << -eps * np.eye(n))
+    prob = cp.Problem(objective, cons)
+    start = time.perf_counter()
+    try:
+        prob.solve(
+            solver=cp.CLARABEL,
+            tol_feas=SOLVER_TOL,
+            tol_gap_abs=SOLVER_TOL,
+            tol_gap_rel=SOLVER_TOL,
+            max_iter=500,
+        )
+    except cp.SolverError as exc:
+        return _Solution(
+            Status.SOLVER_ERROR,
+            np.inf,
+            None,
+            None,
+            np.inf,
+            time.perf_counter() - start,
+            None,
+            f"Clarabel failed: {exc}",
+        )
+    elapsed = time.perf_counter() - start
+    status = _STATUS.get(prob.status, Status.SOLVER_ERROR)
+    stats = prob.solver_stats
+    iters = None if stats is None or stats.num_iters is None else int(stats.num_iters)
+    if status is not Status.OPTIMAL or p.value is None or y.value is None:
+        return _Solution(
+            status, np.inf, None, None, np.inf, elapsed, iters, f"solver status {prob.status}"
+        )
+    pv = (p.value + p.value.T) / 2
+    cond = float(np.linalg.cond(pv))
+    gain_n = np.linalg.solve(pv, y.value)
+    gamma_n = float(g.value) if gamma_fixed is None else float(g)
+    if weight is None:
+        gamma = gamma_n / sc.c
+        k = sc.c / sc.omega
+        p_full = k * pv
+    else:
+        gamma = gamma_n
+        k = sc.c**2 / sc.omega
+        if pw is None:
+            p_full = k * pv
+        else:
+            assert pw.value is not None
+            pwv = (pw.value + pw.value.T) / 2
+            zero = np.zeros((n, pwv.shape[0]))
+            p_full = k * np.block([[pv, zero], [zero.T, pwv]])
+    gain = gain_n * sc.omega / sc.c
+    if cond > COND_LIMIT:
+        return _Solution(
+            Status.ILL_CONDITIONED,
+            gamma,
+            gain,
+            p_full,
+            cond,
+            elapsed,
+            iters,
+            f"cond(P) = {cond:.2e} exceeds {COND_LIMIT:.0e}",
+        )
+    margin = STRICTNESS if gamma_fixed is None else float(eps.value)
+    return _Solution(Status.OPTIMAL, gamma, gain, p_full, cond, elapsed, iters, "optimal", margin)
+
+
+def _infeasible(target: float, floor: float, why: str) -> InfeasibleBoundError:
+    return InfeasibleBoundError(
+        f"‖K_L‖∞ < {target:.6g} cannot be met: {why} No gain can go below the interpolation "
+        f"bound max_k 1/|P̄1(jω_k)| = {floor:.6g}, since K_L(jω_k)P̄1(jω_k) = 1.",
+        requested=target,
+        floor=floor,
+    )
+
+
+def hinf(
+    model: DisturbanceModel,
+    beta: float | None = None,
+    decay: float | None = None,
+    weight: Any = None,
+    *,
+    formulation: Formulation = "shifted",
+    backoff: float = DEFAULT_BACKOFF,
+    decay_tol: float = 1e-4,
+) -> GainDesign:
+    """LMI synthesis of L_d (bounded real lemma with Y = P L_d), cvxpy + Clarabel.
+
+    Every design is made in two stages: the infimum γ* of the bound is found first (a
+    minimum-γ LMI), then (P, Y) is re-solved at the design bound γ_b = γ*(1 + backoff),
+    maximising the strictness margin. The infimum is in general approached only as
+    ‖L_d‖ → ∞, so the back-off is what keeps the gain finite; γ* is reported in
+    ``diagnostics.extra["gamma_inf"]``.
+
+    Modes
+    -----
+    ``hinf(model, decay=α)``
+        Minimise ‖K_L‖∞ subject to the decay rate α (default α = 0).
+    ``hinf(model, beta=β)``
+        Maximise the decay rate subject to ‖K_L‖∞ < 1/β: bisection on α for the largest
+        decay with γ*(α)(1 + backoff) ≤ γ_b = (1/β)/(1 + backoff).
+    ``hinf(model, beta=β, decay=α)``
+        The design at decay α with bound γ_b = (1/β)/(1 + backoff), refused unless the
+        LMI infimum is below it.
+    ``hinf(model, weight=W, decay=α)``
+        Minimise ‖W K_L‖∞ subject to the decay α; robust to |Δ(jω)| ≤ |W(jω)| if < 1.
+        With ``beta`` as well, the weighted bound asked for is 1/β·… — use weight alone.
+
+    Parameters
+    ----------
+    formulation : {"shifted", "unshifted"}
+        See the module docstring; ignored with a weight (always BRL + decay LMI).
+    backoff : float
+        Relative gap between the design bound and the infimum (default 1e-2).
+    decay_tol : float
+        Relative tolerance of the decay bisection.
+
+    Returns
+    -------
+    GainDesign
+        With a certificate of the chosen formulation when the solver status is optimal.
+
+    Raises
+    ------
+    InfeasibleBoundError
+        If 1/β is at or below the interpolation bound (before any solve), or no decay
+        rate meets the bound.
+    SynthesisError
+        If the solver fails or returns an inaccurate or ill-conditioned point; ``status``
+        says which (``optimal_inaccurate``, ``solver_error``, ``ill_conditioned``, …).
+    """
+    if formulation not in ("shifted", "unshifted"):
+        raise DimensionError(f"formulation must be 'shifted' or 'unshifted', got {formulation!r}.")
+    if weight is not None and beta is not None:
+        raise ValueError(
+            "give either beta or weight to hinf(), not both "
+            "(a weight W sets the bound ‖W K_L‖∞ < 1)."
+        )
+    floor = model.interpolation_bound
+    target = None if beta is None else 1.0 / positive("beta", beta)
+    bo = positive("backoff", backoff)
+    w = None if weight is None else weight_state_space(weight)
+    form = "weighted" if w is not None else formulation
+    if target is not None and target <= floor:
+        raise _infeasible(
+            target, floor, f"1/β = {target:.6g} is at or below the interpolation bound."
+        )
+    sc = _scaling(model)
+    started = time.perf_counter()
+    solves = 0
+
+    def run(alpha: float, gamma_fixed: float | None = None) -> _Solution:
+        nonlocal solves
+        solves += 1
+        return _solve(model, alpha, form, w, sc, gamma_fixed)
+
+    goal = None if target is None else target / (1.0 + bo)
+    if decay is not None or goal is None:
+        alpha = 0.0 if decay is None else positive("decay", decay, allow_zero=True)
+        inf_sol = run(alpha)
+        if inf_sol.status is not Status.OPTIMAL:
+            _raise_status(inf_sol)
+        if goal is not None and inf_sol.gamma * (1.0 + bo) >= goal:
+            raise _infeasible(
+                target or goal,
+                floor,
+                f"at decay α = {alpha:g} the LMI infimum is γ* = {inf_sol.gamma:.6g}.",
+            )
+    else:
+        ok = goal / (1.0 + bo)
+        lo, inf_sol = 0.0, run(0.0)
+        if inf_sol.status is not Status.OPTIMAL:
+            _raise_status(inf_sol)
+        if inf_sol.gamma >= ok:
+            raise _infeasible(
+                goal,
+                floor,
+                f"even without a decay requirement the LMI infimum is γ* = {inf_sol.gamma:.6g}.",
+            )
+        hi = model.basis.fundamental
+        while True:
+            trial = run(hi)
+            if (
+                trial.status is Status.OPTIMAL
+                and trial.gamma < ok
+                and hi < 1e4 * model.basis.fundamental
+            ):
+                lo, inf_sol, hi = hi, trial, 2 * hi
+            else:
+                break
+        while hi - lo > decay_tol * max(hi, 1e-12):
+            mid = 0.5 * (lo + hi)
+            trial = run(mid)
+            if trial.status is Status.OPTIMAL and trial.gamma < ok:
+                lo, inf_sol = mid, trial
+            else:
+                hi = mid
+        alpha = lo
+    gamma_inf = inf_sol.gamma
+    design_gamma = goal if goal is not None else gamma_inf * (1.0 + bo)
+    sol = run(alpha, design_gamma)
+    if sol.status is not Status.OPTIMAL or sol.L is None or sol.P is None:
+        _raise_status(sol)
+    assert sol.L is not None and sol.P is not None
+    plant = model.plant
+    cert = Certificate(
+        A=plant.A,
+        B=plant.B,
+        C=plant.C,
+        D=plant.D,
+        period=model.basis.period,
+        harmonics=model.basis.harmonics,
+        dc=model.basis.dc,
+        L=readonly(sol.L),
+        gamma=float(design_gamma),
+        alpha=float(alpha),
+        formulation=form,
+        P=readonly(sol.P),
+        weight=w,
+        method="hinf",
+    )
+    diag = Diagnostics(
+        status=sol.status,
+        solver="CLARABEL via cvxpy",
+        solve_time=time.perf_counter() - started,
+        iterations=sol.iterations,
+        strictness=sol.margin,
+        message=(
+            f"{form} LMI: infimum gamma* = {gamma_inf:.8g}, design bound {design_gamma:.8g}, "
+            f"decay {alpha:.6g}, {solves} solve(s), cond(P) = {sol.cond_P:.2e}"
+        ),
+        extra={
+            "gamma_inf": gamma_inf,
+            "gamma": design_gamma,
+            "decay": alpha,
+            "cond_P": sol.cond_P,
+            "solves": solves,
+            "interpolation_bound": floor,
+            "scaling": {"omega": sc.omega, "c": sc.c},
+            "last_solve_time": sol.solve_time,
+        },
+    )
+    params = {
+        "beta": beta,
+        "decay": decay,
+        "weight": None if w is None else [m.tolist() for m in w],
+        "formulation": form,
+        "backoff": bo,
+    }
+    return GainDesign(model, readonly(sol.L), "hinf", params, diag, cert)
+
+
+def lmi_infimum(
+    model: DisturbanceModel,
+    decay: float = 0.0,
+    *,
+    formulation: Formulation = "shifted",
+    weight: Any = None,
+) -> float:
+    """γ*(α): the infimum of the LMI bound at decay α (one SDP, no design).
+
+    For the shifted formulation it equals :func:`afcsynth.synthesis.shifted_infimum`.
+
+    Raises
+    ------
+    SynthesisError
+        If the solver does not return status ``optimal``.
+    """
+    if formulation not in ("shifted", "unshifted"):
+        raise DimensionError(f"formulation must be 'shifted' or 'unshifted', got {formulation!r}.")
+    w = None if weight is None else weight_state_space(weight)
+    form = "weighted" if w is not None else formulation
+    alpha = positive("decay", decay, allow_zero=True)
+    sol = _solve(model, alpha, form, w, _scaling(model))
+    if sol.status is not Status.OPTIMAL:
+        _raise_status(sol)
+    return sol.gamma
+
+
+def _raise_status(sol: _Solution) -> None:
+    raise SynthesisError(
+        f"LMI synthesis did not produce a usable gain: {sol.status.value} ({sol.message}). "
+        f"{sol.status.advice}",
+        sol.status.value,
+    )

@@ -1,0 +1,305 @@
+"""Structured search beyond the LMI's conservatism: casadi/IPOPT over the observer poles.
+
+The LMIs bound ‖K_L‖∞ through one Lyapunov matrix and so are conservative in the decay
+they allow. :func:`refine` instead maximises the *true* decay rate t = −max Re λ(A_L)
+subject to |K_L(jω)| ≤ γ_b on a frequency grid that is refined adaptively (the peak of
+the exact H∞ norm is added after each solve until the bound holds everywhere).
+
+Parametrisation. The characteristic polynomial of A_d − L_dC_d is affine in L_d
+(rank-one update: det(sI − A_d + L_dC_d) = det(sI − A_d)(1 + C_d(sI − A_d)⁻¹L_d)), so a
+monic polynomial p(s) fixes L_d = Q⁻¹(p − a) with a = det(sI − A_d). The variables are
+the poles themselves, in the start's structure: each complex pair −σ_k ± jν_k gives the
+factor s² + 2σ_k s + σ_k² + ν_k², each real pole −r_i the factor s + r_i, and the decay
+constraint is simply σ_k ≥ t, r_i ≥ t (linear). The frequency constraints
+|n(jω)|² ≤ γ_b²|p(jω)|² (K_L = n/p) are scaled by the start's |p(jω)|². The coefficient
+map Q is well conditioned only for moderate orders, so refine is limited to
+n ≤ MAX_STATES states.
+
+The result is re-certified by a fixed-gain bounded-real-lemma LMI (analysis, not
+synthesis) for the bound and a Lyapunov matrix of its own for the decay (the
+certificate's ``P_decay``), and is never worse than the starting design: if IPOPT does
+not improve the decay, or the certificate fails, the start is returned with the reason.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import solve_continuous_lyapunov
+
+from afcsynth._checks import readonly
+from afcsynth.errors import DimensionError, InfeasibleBoundError
+from afcsynth.norms import hinf_norm
+from afcsynth.reparam import DisturbanceModel
+from afcsynth.synthesis._common import positive
+from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
+from afcsynth.synthesis.lmi import DEFAULT_BACKOFF
+
+__all__ = ["MAX_STATES", "refine"]
+
+MAX_STATES = 21
+"""Largest model (2N+1 = 21, N = 10 harmonics) refine accepts."""
+
+
+def _poly_from_model(model: DisturbanceModel, row: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Coefficient matrix of row·adj(sI − A_d)·e_i for every i (columns), highest power first.
+
+    Uses the block structure: (sI − A_d)⁻¹ has 1/s for the DC state and
+    [[s, ω], [−ω, s]]/(s² + ω²) for each harmonic.
+    """
+    n = model.size
+    dc = model.basis.dc
+    factors = ([np.array([1.0, 0.0])] if dc else []) + [
+        np.array([1.0, 0.0, w * w]) for w in model.basis.omega
+    ]
+    out = np.zeros((n, n))  # degree ≤ n−1, n coefficients
+
+    def others(skip: int) -> NDArray[np.float64]:
+        acc = np.ones(1)
+        for j, f in enumerate(factors):
+            if j != skip:
+                acc = np.polymul(acc, f)
+        return acc
+
+    if dc:
+        out[:, 0] = np.pad(row[0, 0] * others(0), (n - len(others(0)), 0))
+    off = int(dc)
+    for k, w in enumerate(model.basis.omega):
+        rest = others(off + k)
+        j = off + 2 * k
+        rc, rs = row[0, j], row[0, j + 1]
+        # [rc, rs] [[s, ω], [−ω, s]] e_j = rc s − rs ω ; e_{j+1}: rc ω + rs s
+        col_c = np.polymul([rc, -rs * w], rest)
+        col_s = np.polymul([rs, rc * w], rest)
+        out[:, j] = np.pad(col_c, (n - len(col_c), 0))
+        out[:, j + 1] = np.pad(col_s, (n - len(col_s), 0))
+    return out
+
+
+def _open_loop_poly(model: DisturbanceModel) -> NDArray[np.float64]:
+    acc = np.array([1.0, 0.0]) if model.basis.dc else np.ones(1)
+    for w in model.basis.omega:
+        acc = np.polymul(acc, [1.0, 0.0, w * w])
+    return acc
+
+
+def _split_poles(poles: NDArray[np.complex128]) -> tuple[list[tuple[float, float]], list[float]]:
+    """Complex pairs as (σ, ν) for −σ ± jν, and real poles as r for −r."""
+    tol = 1e-9
+    pairs = [(-p.real, p.imag) for p in poles if p.imag > tol * max(1.0, abs(p))]
+    reals = [-p.real for p in poles if abs(p.imag) <= tol * max(1.0, abs(p))]
+    return pairs, reals
+
+
+def refine(
+    model: DisturbanceModel,
+    beta: float,
+    start: GainDesign | None = None,
+    *,
+    backoff: float = DEFAULT_BACKOFF,
+    max_rounds: int = 12,
+    grid_points: int = 200,
+    max_pole: float | None = None,
+) -> GainDesign:
+    """Maximise the true decay rate subject to ‖K_L‖∞ ≤ (1/β)/(1 + backoff) with IPOPT.
+
+    Parameters
+    ----------
+    model : DisturbanceModel
+        At most :data:`MAX_STATES` harmonic states.
+    beta : float
+        Uncertainty bound: the result satisfies ‖K_L‖∞ < 1/β.
+    start : GainDesign, optional
+        The starting design (default: ``hinf(model, beta=beta)``, the shifted LMI design).
+    backoff : float
+        Relative gap kept below 1/β.
+    max_pole : float, optional
+        Upper bound on every |Re λ| and |Im λ| of the observer (its bandwidth). Without it
+        the search can trade bandwidth for decay without limit, as the LMI infimum does;
+        default: 10 × the largest pole modulus of the start.
+
+    Returns
+    -------
+    GainDesign
+        ``method = "refine"`` with an ``unshifted`` certificate of the fixed gain, or the
+        start itself (``diagnostics.message`` says why) when refinement does not help.
+    """
+    from afcsynth.certificate import certify_gain, verify_certificate
+    from afcsynth.synthesis.lmi import hinf
+
+    b = positive("beta", beta)
+    bo = positive("backoff", backoff)
+    n = model.size
+    if n > MAX_STATES:
+        raise DimensionError(
+            f"refine handles at most {MAX_STATES} harmonic states (N = {(MAX_STATES - 1) // 2}); "
+            f"this model has {n}. Use hinf or hinf_fast for larger harmonic sets."
+        )
+    goal = (1.0 / b) / (1.0 + bo)
+    if goal <= model.interpolation_bound:
+        raise InfeasibleBoundError(
+            f"‖K_L‖∞ < {1.0 / b:.6g} is impossible: the interpolation bound is "
+            f"{model.interpolation_bound:.6g}.",
+            requested=1.0 / b,
+            floor=model.interpolation_bound,
+        )
+    base = start if start is not None else hinf(model, beta=b)
+    started = time.perf_counter()
+    q = _poly_from_model(model, model.C_d)
+    q_inv = np.linalg.inv(q)
+    nf = _poly_from_model(model, model.F_d)
+    a_open = _open_loop_poly(model)
+    pairs0, reals0 = _split_poles(base.poles)
+    start_decay = -base.spectral_abscissa
+    bandwidth = (
+        10.0 * float(np.max(np.abs(base.poles)))
+        if max_pole is None
+        else positive("max_pole", max_pole)
+    )
+
+    nx = 2 * len(pairs0) + len(reals0) + 1
+    x = ca.SX.sym("x", nx)
+    t = x[-1]
+    poly: Any = ca.SX(ca.DM([1.0]))
+    cons: list[Any] = []
+    for k in range(len(pairs0)):
+        sig, nu = x[2 * k], x[2 * k + 1]
+        poly = _conv(poly, ca.vertcat(1.0, 2 * sig, sig * sig + nu * nu))
+        cons.append(sig - t)
+    for i in range(len(reals0)):
+        r = x[2 * len(pairs0) + i]
+        poly = _conv(poly, ca.vertcat(1.0, r))
+        cons.append(r - t)
+    gain = ca.mtimes(ca.DM(q_inv), poly[1:] - ca.DM(a_open[1:]))
+    num = ca.mtimes(ca.DM(nf), gain)
+    gain_fn = ca.Function("L", [x], [gain])
+
+    w_max = 3.0 * float(np.max(model.basis.frequencies)) + model.basis.fundamental
+    grid = np.linspace(0.0, w_max, grid_points)
+    x0 = [v for pr in pairs0 for v in pr] + reals0
+    x0.append(0.99 * start_decay)  # strictly inside the decay constraints
+    start_poly = np.real(np.poly(base.poles))
+    best_x = np.array(x0, dtype=float)
+    best_gain: NDArray[np.float64] | None = None
+    best_decay = -np.inf
+    acceptable = (1.0 / b) / (1.0 + 0.5 * bo)  # keep half the back-off below 1/β
+    rounds = 0
+    message = ""
+    for rounds in range(1, max_rounds + 1):
+        # scale each frequency constraint by the start's |p(jω)|², which spans many decades
+        scale = np.maximum(np.abs(np.polyval(start_poly, 1j * grid)) ** 2, 1e-300)
+        g = ca.vertcat(*cons, (_mag2(num, grid) - goal**2 * _mag2(poly, grid)) / ca.DM(scale))
+        solver = ca.nlpsol(
+            "refine",
+            "ipopt",
+            {"x": x, "f": -t, "g": g},
+            {
+                "ipopt.print_level": 0,
+                "print_time": 0,
+                "ipopt.sb": "yes",
+                "ipopt.max_iter": 1000,
+                "ipopt.tol": 1e-10,
+            },
+        )
+        lbg = [0.0] * len(cons) + [-ca.inf] * grid.size
+        ubg = [ca.inf] * len(cons) + [0.0] * grid.size
+        lbx = [0.0] * nx
+        ubx = [bandwidth] * (nx - 1) + [ca.inf]
+        res = solver(x0=np.minimum(best_x, bandwidth), lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
+        xv = np.asarray(res["x"]).ravel()
+        lv = np.asarray(gain_fn(xv)).reshape(-1, 1)
+        value, peak = hinf_norm((model.A_d - lv @ model.C_d, lv, model.F_d, np.zeros((1, 1))))
+        decay_now = float(-np.max(np.linalg.eigvals(model.A_d - lv @ model.C_d).real))
+        if np.isfinite(value) and value < acceptable and decay_now > best_decay:
+            best_gain, best_decay, best_x = lv, decay_now, xv
+            if value <= goal * (1.0 + 1e-9):
+                message = f"converged in {rounds} round(s): ‖K_L‖∞ = {value:.8g}"
+                break
+        grid = np.concatenate((grid, [peak * (1 + d) for d in (-1e-3, 0.0, 1e-3)]))
+        message = f"stopped after {rounds} round(s): ‖K_L‖∞ = {value:.8g} vs bound {goal:.8g}"
+    if best_gain is not None:
+        best_norm = hinf_norm(
+            (model.A_d - best_gain @ model.C_d, best_gain, model.F_d, np.zeros((1, 1)))
+        )
+        message = f"{rounds} round(s), best ‖K_L‖∞ = {best_norm[0]:.8g}"
+    if best_gain is None:
+        return _fallback(base, f"refine found no admissible gain ({message}); returning the start")
+    decay = float(-np.max(np.linalg.eigvals(model.A_d - best_gain @ model.C_d).real))
+    if decay <= start_decay:
+        return _fallback(
+            base, f"refine did not beat the start's decay {start_decay:.6g} (got {decay:.6g})"
+        )
+    # The bound is certified by a fixed-gain BRL LMI (P), the decay by its own Lyapunov
+    # matrix (P_decay): one common P for both is needlessly conservative here.
+    cert = certify_gain(model, readonly(best_gain), formulation="unshifted", gamma=1.0 / b)
+    if cert is None:
+        return _fallback(base, "the refined gain could not be certified by the fixed-gain BRL LMI")
+    bound_cert, cert = cert, None
+    for fraction in (0.999, 0.99, 0.95, 0.9, 0.8, 0.5):
+        # the observer poles cluster at −t, so A_L + αI is far from normal: a little
+        # room below the true decay keeps P_decay well conditioned
+        alpha_cert = decay * fraction
+        a_shift = model.A_d - best_gain @ model.C_d + alpha_cert * np.eye(n)
+        p_decay = solve_continuous_lyapunov(a_shift.T, -np.eye(n))
+        trial = dataclasses.replace(
+            bound_cert, alpha=alpha_cert, P_decay=readonly((p_decay + p_decay.T) / 2), sha256=None
+        ).seal()
+        if verify_certificate(trial).valid:
+            cert = trial
+            break
+    if cert is None:
+        return _fallback(base, "the refined gain's decay could not be certified")
+    diag = Diagnostics(
+        status=Status.OPTIMAL,
+        solver="IPOPT via casadi",
+        solve_time=time.perf_counter() - started,
+        iterations=rounds,
+        message=(
+            f"{message}; decay {start_decay:.6g} → {decay:.6g} "
+            f"(certified decay {cert.alpha:.6g} with ‖K_L‖∞ < {cert.gamma:.6g})"
+        ),
+        extra={
+            "start_decay": start_decay,
+            "decay": decay,
+            "grid_points": len(grid),
+            "start_method": base.method,
+        },
+    )
+    params = {"beta": b, "backoff": bo, "start": base.method, "max_pole": bandwidth}
+    return GainDesign(model, readonly(best_gain), "refine", params, diag, cert)
+
+
+def _fallback(base: GainDesign, why: str) -> GainDesign:
+    d = base.diagnostics
+    diag = Diagnostics(
+        d.status, d.solver, d.solve_time, d.iterations, d.strictness, f"{d.message}; {why}", d.extra
+    )
+    return GainDesign(base.model, base.L, base.method, base.parameters, diag, base.certificate)
+
+
+def _conv(a: Any, b: Any) -> Any:
+    """Polynomial product of two casadi column vectors (highest power first)."""
+    na, nb = a.shape[0], b.shape[0]
+    terms = []
+    for k in range(na + nb - 1):
+        acc = 0
+        for i in range(max(0, k - nb + 1), min(k, na - 1) + 1):
+            acc = acc + a[i] * b[k - i]
+        terms.append(acc)
+    return ca.vertcat(*terms)
+
+
+def _mag2(coeffs: Any, w: NDArray[np.float64]) -> Any:
+    """|p(jω)|² at every ω of ``w`` for a casadi coefficient vector (highest power first)."""
+    deg = coeffs.shape[0] - 1
+    powers = np.arange(deg, -1, -1)
+    unit = (1j) ** powers
+    vander = w[:, None] ** powers[None, :]
+    re = ca.mtimes(ca.DM(vander * unit.real), coeffs)
+    im = ca.mtimes(ca.DM(vander * unit.imag), coeffs)
+    return re * re + im * im
