@@ -1,0 +1,68 @@
+"""The internal copy of the nominal plant P̄1 that the re-parameterised schemes carry.
+
+Every scheme built on the regression (3.24) forms w = e − P̄1(s)u from its own u
+(eqs. 3.34, 3.41, 3.57, 4.21, 4.29); P̄1(s)u is produced by a copy of the nominal
+realisation (Ā, B̄, C̄, D̄), started at rest. The same realisation can filter the
+regressor, ψ1 = P̄1(s)[φ] (the definition in eqs. 3.21–3.22 before the decaying term ε is
+dropped), which :data:`REGRESSOR_FORMS` calls ``"filtered"``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from afcsynth.reparam import DisturbanceModel
+
+__all__ = ["REGRESSOR_FORMS", "NominalCopy", "RegressorForm", "check_regressor_form"]
+
+RegressorForm = Literal["steady_state", "filtered"]
+REGRESSOR_FORMS: tuple[RegressorForm, ...] = ("steady_state", "filtered")
+"""``steady_state``: ψ1 = M1 φ (eq. 3.23). ``filtered``: ψ1 = P̄1(s)[φ] from rest, whose
+regression e − P̄1u = ψ1ᵀθ is exact (no ε of eq. 3.22) and stays the plant's response to
+φ(α(t)) when the speed of an angle-driven regressor varies."""
+
+
+def check_regressor_form(form: str) -> RegressorForm:
+    """Validate a regressor form name."""
+    if form == "steady_state":
+        return "steady_state"
+    if form == "filtered":
+        return "filtered"
+    raise ValueError(f"regressor = {form!r}; choose one of {', '.join(REGRESSOR_FORMS)}.")
+
+
+@dataclass(frozen=True, eq=False)
+class NominalCopy:
+    """ẋ̄ = Ā x̄ + B̄ u,  P̄1 u = C̄ x̄ + D̄ u, from a model's (nominal, stable) plant."""
+
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    D: float
+
+    @classmethod
+    def of(cls, model: DisturbanceModel) -> NominalCopy:
+        """The u-path of ``model.plant`` (P̄1 of eq. 3.32 or 3.48)."""
+        p = model.plant
+        return cls(p.A, p.B[:, 0].copy(), p.C[0].copy(), p.D)
+
+    @property
+    def order(self) -> int:
+        """Number of states of the copy."""
+        return int(self.A.shape[0])
+
+    def filter_derivative(
+        self, xf: NDArray[np.float64], phi: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Ẋ_f = Ā X_f + B̄ φᵀ for the bank X_f (order × n) filtering each entry of φ."""
+        return np.asarray(self.A @ xf + np.outer(self.B, phi))
+
+    def filter_output(
+        self, xf: NDArray[np.float64], phi: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """ψ1 = C̄ X_f + D̄ φ, the filtered regressor P̄1(s)[φ]."""
+        return np.asarray(self.C @ xf + self.D * phi)

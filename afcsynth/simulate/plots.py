@@ -1,0 +1,138 @@
+"""Figures of simulation results in the thesis's style (Figures 3.7–3.30, 4.2–4.11).
+
+Black lines on white, true signals dotted and estimates solid (several results:
+solid, dashed, dash-dotted, …), time axis "Time (sec)". Figures are built on the Agg
+canvas directly (no pyplot state, no display needed); save them with
+``fig.savefig(path)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from afcsynth.simulate.result import SimResult
+
+__all__ = [
+    "plot_control",
+    "plot_disturbance",
+    "plot_disturbance_error",
+    "plot_error",
+    "plot_output",
+    "plot_parameters",
+]
+
+_STYLES = ("-", "--", "-.", (0, (5, 1, 1, 1, 1, 1)))
+_FIGSIZE = (6.4, 3.6)
+
+
+def _figure() -> tuple[Figure, Axes]:
+    fig = Figure(figsize=_FIGSIZE, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    ax.set_xlabel("Time (sec)")
+    return fig, ax
+
+
+def _as_list(results: SimResult | Sequence[SimResult]) -> list[SimResult]:
+    out = [results] if isinstance(results, SimResult) else list(results)
+    if not out:
+        raise ValueError("give at least one SimResult to plot.")
+    return out
+
+
+def _labels(results: list[SimResult], labels: Sequence[str] | None) -> list[str]:
+    if labels is None:
+        return [r.controller.describe() for r in results]
+    if len(labels) != len(results):
+        raise ValueError(f"{len(labels)} labels for {len(results)} results.")
+    return list(labels)
+
+
+def plot_error(
+    results: SimResult | Sequence[SimResult], labels: Sequence[str] | None = None
+) -> Figure:
+    """Output error e(t) (Figures 3.7, 3.13, 4.7, 4.10); several results are overlaid."""
+    rs = _as_list(results)
+    fig, ax = _figure()
+    for i, (r, lab) in enumerate(zip(rs, _labels(rs, labels), strict=True)):
+        ax.plot(r.t, r.e, color="k", linestyle=_STYLES[i % len(_STYLES)], lw=0.9, label=lab)
+    ax.set_ylabel("e(t)")
+    ax.set_title("Output error e(t)")
+    if len(rs) > 1:
+        ax.legend(fontsize="small")
+    return fig
+
+
+def plot_disturbance(
+    results: SimResult | Sequence[SimResult], labels: Sequence[str] | None = None
+) -> Figure:
+    """d1(t) dotted and the estimates d̂1(t) solid/dashed (Figures 3.8, 3.14, 4.8, 4.11)."""
+    rs = _as_list(results)
+    fig, ax = _figure()
+    first = rs[0]
+    if first.d1 is not None:
+        ax.plot(first.t, first.d1, color="k", linestyle=":", lw=1.2, label="$d_1(t)$")
+    for i, (r, lab) in enumerate(zip(rs, _labels(rs, labels), strict=True)):
+        style = _STYLES[i % len(_STYLES)]
+        ax.plot(r.t, r.d_hat, color="k", linestyle=style, lw=0.9, label=rf"$\hat d_1$: {lab}")
+    ax.set_ylabel("disturbance")
+    ax.set_title(r"Disturbance $d_1(t)$ and estimate $\hat d_1(t)$")
+    ax.legend(fontsize="small")
+    return fig
+
+
+def plot_output(result: SimResult) -> Figure:
+    """Reference r(t) dotted and output y(t) solid (Figures 3.11, 3.18, 3.24)."""
+    fig, ax = _figure()
+    ax.plot(result.t, result.r, color="k", linestyle=":", lw=1.2, label="r(t)")
+    ax.plot(result.t, result.y, color="k", linestyle="-", lw=0.9, label="y(t)")
+    ax.set_title("Reference r(t) and output y(t)")
+    ax.legend(fontsize="small")
+    return fig
+
+
+def plot_control(result: SimResult) -> Figure:
+    """Control input u(t) (Figures 3.12, 3.19)."""
+    fig, ax = _figure()
+    ax.plot(result.t, result.u, color="k", lw=0.9)
+    ax.set_ylabel("u(t)")
+    ax.set_title("Control input u(t)")
+    return fig
+
+
+def plot_parameters(result: SimResult) -> Figure:
+    """θ̂(t) component by component, with the true θ dotted where known (Figure 3.15)."""
+    if result.theta_hat is None:
+        raise ValueError(f"the {result.scheme} block has no parameter estimate θ̂ to plot.")
+    fig, ax = _figure()
+    th = result.theta_hat
+    for j in range(th.shape[1]):
+        ax.plot(result.t, th[:, j], lw=0.9, label=rf"$\hat\theta_{{{j}}}$")
+    if result.theta is not None:
+        for v in result.theta:
+            ax.axhline(float(v), color="k", linestyle=":", lw=0.8)
+    ax.set_title(r"Parameter estimate $\hat\theta(t)$")
+    ax.legend(fontsize="x-small", ncol=min(th.shape[1], 5))
+    return fig
+
+
+def plot_disturbance_error(result: SimResult, *, log: bool = True) -> Figure:
+    """|d1(t) − d̂1(t)|, on log–log axes by default (Figure 3.27)."""
+    if result.d_error is None:
+        raise ValueError("d1 is not available for this loop, so neither is d1 − d̂1.")
+    fig, ax = _figure()
+    err = np.abs(result.d_error)
+    if log:
+        keep = (result.t > 0.0) & (err > 0.0)
+        ax.loglog(result.t[keep], err[keep], color="k", lw=0.9)
+    else:
+        ax.plot(result.t, err, color="k", lw=0.9)
+    ax.set_ylabel(r"$|d_1 - \hat d_1|$")
+    ax.set_title("Disturbance estimation error")
+    return fig

@@ -1,0 +1,182 @@
+"""SimResult: the frozen record of one closed-loop simulation.
+
+Signals are sampled on the output grid. RMS values are not computed from those samples:
+every interval of the timeline also carries the trajectory at 4 Gauss–Legendre nodes
+(exact matrix exponentials in the exact engine, the solver's solution in the ODE engine),
+and :meth:`SimResult.rms` integrates e² (or any scalar signal squared) by that
+quadrature — degree-7 exact on each interval, and no interval straddles a breakpoint.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from afcsynth.controllers.base import Controller
+from afcsynth.simulate.loop import Loop
+
+__all__ = ["SCALAR_SIGNALS", "Quadrature", "SimResult"]
+
+SCALAR_SIGNALS = ("e", "e_m", "y", "u", "r", "d", "noise", "d1", "d_hat", "d_error")
+"""Names accepted by :meth:`SimResult.rms` and :meth:`SimResult.signal`."""
+
+
+@dataclass(frozen=True, eq=False)
+class Quadrature:
+    """Gauss–Legendre data: interval starts and lengths, unit nodes/weights, node values."""
+
+    starts: NDArray[np.float64]
+    lengths: NDArray[np.float64]
+    unit_nodes: NDArray[np.float64]
+    unit_weights: NDArray[np.float64]
+    values: Mapping[str, NDArray[np.float64]]
+
+    def integral_of_square(self, name: str, t0: float, t1: float) -> float:
+        """∫_{t0}^{t1} s(t)² dt for the signal ``name``.
+
+        Intervals inside [t0, t1] use the Gauss rule; an interval cut by t0 or t1 uses the
+        interpolating polynomial through its nodes, squared and integrated exactly.
+        """
+        f = self.values[name]
+        a, h = self.starts, self.lengths
+        b = a + h
+        tol = 1e-9 * float(h.min())
+        inside = (a >= t0 - tol) & (b <= t1 + tol)
+        total = float(np.sum(h[inside] * ((f[inside] ** 2) @ self.unit_weights)))
+        partial = np.flatnonzero(~inside & (b > t0) & (a < t1))
+        poly = np.polynomial.polynomial
+        for i in partial:
+            c = poly.polyfit(self.unit_nodes, f[i], self.unit_nodes.size - 1)
+            anti = poly.polyint(poly.polymul(c, c))
+            lo = (max(a[i], t0) - a[i]) / h[i]
+            hi = (min(b[i], t1) - a[i]) / h[i]
+            total += float(h[i] * (poly.polyval(hi, anti) - poly.polyval(lo, anti)))
+        return total
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """One closed-loop simulation, eqs. (3.51)/(3.6) with a controller block.
+
+    Attributes
+    ----------
+    t : ndarray (K,)
+        Output grid (s).
+    e, y, u : ndarray (K,)
+        Error e = y − r, output y and control u.
+    r, d, noise : ndarray (K,)
+        Reference, disturbance (as it enters the plant) and measurement noise ξ
+        (zeros when absent). The controller saw e_m = e − ξ (:attr:`e_m`).
+    d1 : ndarray (K,) or None
+        The equivalent input disturbance (see :attr:`d1_kind`), None if unavailable.
+    d_hat : ndarray (K,)
+        The block's estimate d̂1.
+    d_error : ndarray (K,) or None
+        d1 − d̂1.
+    theta_hat : ndarray (K, n) or None
+        θ̂ (eq. 4.26 for DOB-AFC), None when the scheme has none.
+    theta : ndarray (n,) or None
+        The true θ of Lemma 3.2 / eq. (3.13) on the block's basis, where defined.
+    plant_state, controller_state : ndarray
+        z = (x, x_Δ) and the block's state on the grid.
+    engine : str
+        ``"exact"`` or ``"ode"``.
+    d1_kind : str
+        ``"input"``, ``"lemma_3_2"``, ``"none"`` or ``"unavailable"``.
+    stats : mapping
+        Engine diagnostics (wall time, intervals, step matrices or nfev, tolerances).
+    loop, controller :
+        The inputs that produced the result.
+    """
+
+    t: NDArray[np.float64]
+    e: NDArray[np.float64]
+    e_m: NDArray[np.float64]
+    y: NDArray[np.float64]
+    u: NDArray[np.float64]
+    r: NDArray[np.float64]
+    d: NDArray[np.float64]
+    noise: NDArray[np.float64]
+    d1: NDArray[np.float64] | None
+    d_hat: NDArray[np.float64]
+    d_error: NDArray[np.float64] | None
+    theta_hat: NDArray[np.float64] | None
+    theta: NDArray[np.float64] | None
+    plant_state: NDArray[np.float64]
+    controller_state: NDArray[np.float64]
+    engine: str
+    d1_kind: str
+    loop: Loop
+    controller: Controller
+    quadrature: Quadrature = field(repr=False)
+    stats: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def t_final(self) -> float:
+        """The last time of the grid."""
+        return float(self.t[-1])
+
+    @property
+    def scheme(self) -> str:
+        """The controller's scheme name."""
+        return self.controller.scheme
+
+    def signal(self, name: str) -> NDArray[np.float64]:
+        """The sampled scalar signal ``name`` (one of :data:`SCALAR_SIGNALS`)."""
+        if name not in SCALAR_SIGNALS:
+            raise ValueError(f"unknown signal {name!r}; choose one of {', '.join(SCALAR_SIGNALS)}.")
+        value = getattr(self, name)
+        if value is None:
+            raise ValueError(
+                f"{name} is not available for this loop (d1_kind = {self.d1_kind!r}): d1 is "
+                "defined when d enters at the input with r = 0, or d and r are periodic "
+                "with the basis period (Lemma 3.2)."
+            )
+        return np.asarray(value)
+
+    def _window(self, t0: float | None, t1: float | None) -> tuple[float, float]:
+        lo = 0.0 if t0 is None else float(t0)
+        hi = self.t_final if t1 is None else float(t1)
+        if not (0.0 <= lo < hi <= self.t_final * (1 + 1e-12)):
+            raise ValueError(
+                f"the window [{lo:g}, {hi:g}] must satisfy 0 ≤ t0 < t1 ≤ t_final = "
+                f"{self.t_final:g}."
+            )
+        return lo, min(hi, self.t_final)
+
+    def rms(self, name: str = "e", t0: float | None = None, t1: float | None = None) -> float:
+        """Root mean square sqrt((1/(t1−t0)) ∫ s² dt) of a scalar signal over [t0, t1].
+
+        Computed by Gauss–Legendre quadrature on the exact trajectory (module docstring),
+        not from the grid samples. The thesis's windows are [70, 100] s.
+        """
+        self.signal(name)
+        lo, hi = self._window(t0, t1)
+        return math.sqrt(max(self.quadrature.integral_of_square(name, lo, hi), 0.0) / (hi - lo))
+
+    def max_abs(self, name: str = "e", t0: float | None = None, t1: float | None = None) -> float:
+        """max |s(t)| over the grid samples in [t0, t1]."""
+        s = self.signal(name)
+        lo, hi = self._window(t0, t1)
+        sel = (self.t >= lo) & (self.t <= hi)
+        return float(np.max(np.abs(s[sel])))
+
+    def summary(self, window: tuple[float, float] = (70.0, 100.0)) -> dict[str, Any]:
+        """JSON-ready numbers: scheme, engine, RMS of e and d1 − d̂1 over ``window``."""
+        lo, hi = window
+        out: dict[str, Any] = {
+            "scheme": self.scheme,
+            "engine": self.engine,
+            "t_final": self.t_final,
+            "rms_window": [lo, hi],
+            "rms_e": self.rms("e", lo, hi),
+            "wall_time": float(self.stats.get("wall_time", float("nan"))),
+        }
+        if self.d_error is not None:
+            out["rms_d_error"] = self.rms("d_error", lo, hi)
+        return out

@@ -1,0 +1,272 @@
+"""simulate(): assemble the loop, pick an engine, evaluate every signal, return SimResult."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from afcsynth._checks import finite_scalar, readonly
+from afcsynth.controllers.base import Controller, LTIController
+from afcsynth.controllers.from_spec import controller_from_spec, dob_afc_from_gain
+from afcsynth.harmonics import HarmonicBasis
+from afcsynth.plant import Plant, StabilizedPlant
+from afcsynth.reparam import DisturbanceModel, reparameterize
+from afcsynth.simulate.engine_exact import propagate_exact
+from afcsynth.simulate.engine_ode import DEFAULT_ATOL, DEFAULT_RTOL, propagate_ode
+from afcsynth.simulate.loop import EquivalentDisturbance, Loop
+from afcsynth.simulate.result import SCALAR_SIGNALS, Quadrature, SimResult
+from afcsynth.simulate.timeline import Timeline, build_timeline
+from afcsynth.simulate.trajectory import Trajectory
+from afcsynth.spec import Problem
+
+__all__ = ["Engine", "choose_engine", "simulate"]
+
+Engine = Literal["auto", "exact", "ode"]
+
+
+def _as_loop(system: Any, overrides: dict[str, Any]) -> Loop:
+    given = {k: v for k, v in overrides.items() if v is not None}
+    if isinstance(system, Problem):
+        return Loop.from_problem(system, **given)
+    if isinstance(system, Loop):
+        return replace(system, **given) if given else system
+    if isinstance(system, Plant | StabilizedPlant):
+        return Loop(system, **given)
+    raise TypeError(
+        "simulate() needs a Problem (load_spec), a Loop, a Plant or a StabilizedPlant, got "
+        f"{type(system).__name__}."
+    )
+
+
+def _nominal_model(system: Any, loop: Loop, basis: HarmonicBasis | None) -> DisturbanceModel:
+    if basis is None and isinstance(system, Problem):
+        return system.model()
+    if basis is None:
+        raise ValueError(
+            "a bare gain L_d needs the harmonic basis: pass basis=HarmonicBasis(...), or a "
+            "GainDesign (which carries its model), or a controller block."
+        )
+    return reparameterize(loop.plant, basis)
+
+
+def _as_controller(
+    system: Any, loop: Loop, controller: Any, basis: HarmonicBasis | None
+) -> Controller:
+    if isinstance(controller, Controller):
+        return controller
+    if controller is None:
+        if isinstance(system, Problem):
+            return controller_from_spec(system)
+        raise ValueError(
+            "no controller: pass a block from afcsynth.controllers, a GainDesign or an L_d array."
+        )
+    if isinstance(getattr(controller, "model", None), DisturbanceModel):
+        return dob_afc_from_gain(controller.model, controller)
+    return dob_afc_from_gain(_nominal_model(system, loop, basis), controller)
+
+
+def choose_engine(loop: Loop, controller: Controller, engine: Engine = "auto") -> str:
+    """``"exact"`` when the block is LTI and every input is Fourier or piecewise-linear.
+
+    Raises
+    ------
+    ValueError
+        If ``engine="exact"`` is asked for a loop it cannot propagate, or the name is unknown.
+    """
+    exact_ok = controller.is_lti and loop.exo.exact_capable
+    if engine == "auto":
+        return "exact" if exact_ok else "ode"
+    if engine == "exact" and not exact_ok:
+        why = (
+            f"the {controller.scheme} block is time-varying"
+            if not controller.is_lti
+            else "an input is neither a Fourier nor a piecewise-linear signal"
+        )
+        raise ValueError(f"the exact engine cannot run this loop: {why}. Use engine='ode'.")
+    if engine not in ("exact", "ode"):
+        raise ValueError(f"engine = {engine!r}; choose 'auto', 'exact' or 'ode'.")
+    return engine
+
+
+@dataclass(frozen=True)
+class _Signals:
+    """Every signal of the loop at some times (any shape)."""
+
+    e: NDArray[np.float64]
+    e_m: NDArray[np.float64]
+    y: NDArray[np.float64]
+    u: NDArray[np.float64]
+    r: NDArray[np.float64]
+    d: NDArray[np.float64]
+    noise: NDArray[np.float64]
+    d1: NDArray[np.float64] | None
+    d_hat: NDArray[np.float64]
+    d_error: NDArray[np.float64] | None
+    theta_hat: NDArray[np.float64] | None
+
+    def scalars(self) -> dict[str, NDArray[np.float64]]:
+        """The scalar signals that exist, by name (for the RMS quadrature)."""
+        out = {k: getattr(self, k) for k in SCALAR_SIGNALS}
+        return {k: readonly(v) for k, v in out.items() if v is not None}
+
+
+def _evaluate(
+    loop: Loop,
+    controller: Controller,
+    eq: EquivalentDisturbance,
+    t: NDArray[np.float64],
+    states: NDArray[np.float64],
+) -> _Signals:
+    """Every signal at the times ``t`` (any shape) from loop states ``states`` (t.shape + (n,))."""
+    side = loop.side
+    nz = side.order
+    z, xc = states[..., :nz], states[..., nz:]
+    w = loop.exo.value(t)
+    dc = controller.feedthrough()
+    e_open = z @ side.C_e + w @ side.D_mw
+    u = side.loop_gain(dc) * (controller.control(t, xc) + dc * e_open)
+    e = z @ side.C_e + side.D_eu * u + w @ side.D_ew
+    e_m = e - w[..., 2]
+    est = controller.estimates(t, xc, e_m)
+    d1 = eq.value(t)
+    return _Signals(
+        e=e,
+        e_m=e_m,
+        y=e + w[..., 1],
+        u=u,
+        r=w[..., 1],
+        d=w[..., 0],
+        noise=w[..., 2],
+        d1=d1,
+        d_hat=est.d_hat,
+        d_error=None if d1 is None else d1 - est.d_hat,
+        theta_hat=est.theta_hat,
+    )
+
+
+def _ro(v: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
+    return None if v is None else readonly(v)
+
+
+def simulate(
+    system: Problem | Loop | Plant | StabilizedPlant,
+    controller: Any = None,
+    *,
+    disturbance: Any = None,
+    reference: Any = None,
+    noise: Any = None,
+    delta: Any = None,
+    delta_on_disturbance: bool | None = None,
+    x0: Any = None,
+    basis: HarmonicBasis | None = None,
+    t_final: float | None = None,
+    dt: float | None = None,
+    engine: Engine = "auto",
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+) -> SimResult:
+    """Simulate a periodic-disturbance loop closed by one controller block.
+
+    Parameters
+    ----------
+    system : Problem, Loop, Plant or StabilizedPlant
+        A spec (``load_spec("4.3")``: plant, d, r, angle, Δ, x0, horizon), a prepared
+        :class:`Loop`, or a nominal plant (with the signals given as keywords).
+    controller : Controller, GainDesign, array_like or None
+        A block from :mod:`afcsynth.controllers`; a ``GainDesign`` or an n×1 L_d, both
+        meaning the DOB-AFC (4.28); ``None`` builds the spec's ``[controller]`` scheme.
+    disturbance, reference, noise : signal, optional
+        d, r, ξ; with a Problem they replace the spec's. ξ enters as e_m = e − ξ (3.57).
+    delta, delta_on_disturbance, x0 :
+        The additive plant error Δ(s) (3.52) and its input, the plant's initial state
+        (see :class:`Loop`).
+    basis : HarmonicBasis, optional
+        Needed only for a bare L_d without a Problem.
+    t_final, dt : float, optional
+        Horizon and output step (default: the spec's, else 100 s and 0.01 s).
+    engine : {"auto", "exact", "ode"}
+        ``auto`` takes the exact engine for an LTI block with Fourier/piecewise-linear
+        inputs, otherwise the ODE engine (DOP853).
+    rtol, atol : float
+        Tolerances of the ODE engine (the exact engine has none).
+
+    Returns
+    -------
+    SimResult
+
+    Raises
+    ------
+    ValueError
+        For inconsistent inputs (e.g. ``engine="exact"`` with a time-varying block).
+    SimulationError
+        If the ODE solver fails.
+
+    Examples
+    --------
+    >>> import afcsynth as afc
+    >>> from afcsynth.simulate import simulate
+    >>> L = [-1.7453, -3.5941, 0.5483, -3.8680, 0.5144, -3.3161, -0.9722]
+    >>> res = simulate(afc.load_spec("4.3"), L)
+    >>> res.engine, res.rms("e", 70, 100) < 1e-9
+    ('exact', True)
+    """
+    loop = _as_loop(
+        system,
+        {
+            "disturbance": disturbance,
+            "reference": reference,
+            "noise": noise,
+            "delta": delta,
+            "delta_on_disturbance": delta_on_disturbance,
+            "x0": x0,
+        },
+    )
+    block = _as_controller(system, loop, controller, basis)
+    sim = system.simulation if isinstance(system, Problem) else None
+    tf = finite_scalar(
+        "t_final", t_final if t_final is not None else (sim.t_final if sim else 100.0)
+    )
+    step = finite_scalar("dt", dt if dt is not None else (sim.dt if sim else 0.01))
+    if not (0.0 < rtol < 1.0 and atol > 0.0):
+        raise ValueError(f"rtol = {rtol!r} must be in (0, 1) and atol = {atol!r} > 0.")
+    chosen = choose_engine(loop, block, engine)
+    tl: Timeline = build_timeline(tf, step, loop.exo.breakpoints(tf), block.freeze)
+    traj: Trajectory
+    if chosen == "exact":
+        assert isinstance(block, LTIController)
+        traj = propagate_exact(loop, block, tl)
+    else:
+        traj = propagate_ode(loop, block, tl, rtol=rtol, atol=atol)
+    eq = loop.equivalent_disturbance(block.basis)
+    samples = tl.is_sample
+    t = tl.events[samples]
+    at_t = _evaluate(loop, block, eq, t, traj.at_events[samples])
+    at_nodes = _evaluate(loop, block, eq, np.asarray(tl.nodes), traj.at_nodes)
+    quad = Quadrature(tl.events[:-1], tl.h, tl.unit_nodes, tl.unit_weights, at_nodes.scalars())
+    nz = loop.side.order
+    return SimResult(
+        t=readonly(t),
+        e=readonly(at_t.e),
+        e_m=readonly(at_t.e_m),
+        y=readonly(at_t.y),
+        u=readonly(at_t.u),
+        r=readonly(at_t.r),
+        d=readonly(at_t.d),
+        noise=readonly(at_t.noise),
+        d1=_ro(at_t.d1),
+        d_hat=readonly(at_t.d_hat),
+        d_error=_ro(at_t.d_error),
+        theta_hat=_ro(at_t.theta_hat),
+        theta=_ro(eq.theta),
+        plant_state=readonly(traj.at_events[samples, :nz]),
+        controller_state=readonly(traj.at_events[samples, nz:]),
+        engine=chosen,
+        d1_kind=eq.kind,
+        loop=loop,
+        controller=block,
+        quadrature=quad,
+        stats=dict(traj.stats),
+    )

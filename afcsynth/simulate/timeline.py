@@ -1,0 +1,140 @@
+"""The time partition both engines share: output grid, breakpoints, quadrature nodes.
+
+Events are the output samples t_i = i·dt plus every breakpoint of a piecewise-linear
+input and every freeze-window edge. A breakpoint within 1e-9·dt of a sample is that
+sample (the two floats name the same instant); any other breakpoint becomes an extra
+event, so no interval ever straddles a breakpoint. Between two consecutive samples the
+step is exactly dt, which keeps the propagation free of accumulated rounding in t.
+
+Every interval carries ``QUAD_NODES`` Gauss–Legendre nodes: the engines evaluate the
+trajectory there, and :meth:`afcsynth.simulate.SimResult.rms` integrates by quadrature
+(exact for polynomials of degree 7 on each interval, and each interval is smooth).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from afcsynth._checks import readonly
+
+__all__ = ["QUAD_NODES", "Timeline", "build_timeline"]
+
+QUAD_NODES = 4
+_SNAP = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Timeline:
+    """Events, interval lengths, adaptation modes, ODE segments and quadrature nodes.
+
+    Attributes
+    ----------
+    events : ndarray (E,)
+        Sorted event times.
+    is_sample : ndarray of bool (E,)
+        Which events are output samples.
+    h : ndarray (E−1,)
+        Interval lengths (exactly dt between consecutive samples).
+    adapting : ndarray of bool (E−1,)
+        The controller's adaptation mode on each interval.
+    cuts : ndarray of int
+        Event indices where the equations change (breakpoints, freeze edges), including
+        the first and last event; the ODE engine integrates cut to cut.
+    nodes : ndarray (E−1, q)
+        Gauss–Legendre nodes of each interval.
+    unit_nodes, unit_weights : ndarray (q,)
+        The nodes in [0, 1] and their weights (summing to 1).
+    """
+
+    events: NDArray[np.float64]
+    is_sample: NDArray[np.bool_]
+    h: NDArray[np.float64]
+    adapting: NDArray[np.bool_]
+    cuts: NDArray[np.intp]
+    nodes: NDArray[np.float64]
+    unit_nodes: NDArray[np.float64]
+    unit_weights: NDArray[np.float64]
+
+    @property
+    def samples(self) -> NDArray[np.float64]:
+        """The output grid."""
+        return np.asarray(self.events[self.is_sample])
+
+
+def build_timeline(
+    t_final: float,
+    dt: float,
+    breakpoints: NDArray[np.float64],
+    freeze: tuple[tuple[float, float], ...] = (),
+) -> Timeline:
+    """Partition [0, t_final] (see the module docstring).
+
+    ``freeze`` are the controller's drop-out windows [t0, t1): an interval is frozen when
+    its midpoint lies in one (the rule of :meth:`Controller.adapting`).
+    """
+    if not (math.isfinite(t_final) and t_final > 0.0):
+        raise ValueError(f"t_final = {t_final!r} must be a finite time > 0.")
+    if not (math.isfinite(dt) and 0.0 < dt <= t_final):
+        raise ValueError(f"dt = {dt!r} must be in (0, t_final = {t_final:g}].")
+    n = math.floor(t_final / dt + _SNAP)
+    if n > 10_000_000:
+        raise ValueError(f"t_final/dt = {t_final / dt:.3g} samples; at most 1e7 are supported.")
+    grid = np.arange(n + 1) * dt
+    steps = np.full(n, dt)
+    if t_final - grid[-1] > _SNAP * dt:
+        grid = np.append(grid, t_final)
+        steps = np.append(steps, t_final - grid[-2])
+    else:
+        grid[-1] = t_final
+    tol = _SNAP * dt
+    extra = np.unique(
+        np.concatenate(
+            (
+                np.asarray(breakpoints, dtype=float),
+                np.array([v for w in freeze for v in w], dtype=float),
+            )
+        )
+    )
+    extra = extra[(extra > tol) & (extra < t_final - tol)]
+    idx = np.clip(np.rint(extra / dt).astype(np.intp), 0, grid.size - 1)
+    on_grid = np.abs(grid[idx] - extra) <= tol
+    cut_samples = idx[on_grid]
+    inserted = extra[~on_grid]
+
+    times = np.concatenate((grid, inserted))
+    sample = np.concatenate((np.ones(grid.size, bool), np.zeros(inserted.size, bool)))
+    gidx = np.concatenate((np.arange(grid.size), np.full(inserted.size, -1)))
+    is_cut = np.zeros(times.size, bool)
+    is_cut[cut_samples] = True
+    is_cut[grid.size :] = True
+    order = np.argsort(times, kind="stable")
+    times, sample, gidx, is_cut = times[order], sample[order], gidx[order], is_cut[order]
+    is_cut[0] = is_cut[-1] = True
+
+    h = np.diff(times)
+    both = sample[:-1] & sample[1:]
+    h[both] = steps[gidx[:-1][both]]
+    if np.any(h <= 0.0):
+        raise ValueError("the event times are not strictly increasing; check the breakpoints.")
+
+    x, w = np.polynomial.legendre.leggauss(QUAD_NODES)
+    unit_nodes, unit_weights = (x + 1.0) / 2.0, w / 2.0
+    nodes = times[:-1, None] + h[:, None] * unit_nodes
+    mids = times[:-1] + 0.5 * h
+    modes = np.ones(mids.size, bool)
+    for t0, t1 in freeze:
+        modes &= ~((mids >= t0) & (mids < t1))
+    return Timeline(
+        readonly(times),
+        readonly(sample, bool),
+        readonly(h),
+        readonly(modes, bool),
+        readonly(np.flatnonzero(is_cut), np.intp),
+        readonly(nodes),
+        readonly(unit_nodes),
+        readonly(unit_weights),
+    )
