@@ -13,8 +13,13 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+DEMO_OUT := out/demo
+
 demo: $(STAMP)
+	mkdir -p $(DEMO_OUT)
 	$(BIN)/afcsynth model examples/example_4_3.toml
+	$(BIN)/afcsynth design examples/example_4_3.toml --method hinf --beta 0.5 --out $(DEMO_OUT)/design.json
+	$(BIN)/afcsynth certify $(DEMO_OUT)/design.json
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

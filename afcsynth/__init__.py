@@ -13,14 +13,17 @@ from afcsynth.errors import (
     DimensionError,
     HarmonicSetError,
     ImproperSystemError,
+    InfeasibleBoundError,
     NonFiniteError,
+    SimulationError,
     SpecError,
+    SynthesisError,
     UnobservablePairError,
     UnstablePlantError,
     UnsupportedSystemError,
 )
-from afcsynth.norms import hinf_norm, sigma_max
 from afcsynth.harmonics import HarmonicBasis
+from afcsynth.norms import hinf_norm, sigma_max
 from afcsynth.plant import OutputInjection, Plant, StabilizedPlant
 from afcsynth.reparam import (
     DisturbanceModel,
@@ -29,6 +32,7 @@ from afcsynth.reparam import (
     reparameterize_estimator,
 )
 from afcsynth.signals import AngleProfile, FourierSignal, PiecewiseLinearSignal, project
+from afcsynth.simulate import SimResult, simulate
 from afcsynth.spec import Problem, load_spec
 
 __version__ = "0.1.0"
@@ -45,13 +49,17 @@ __all__ = [
     "HarmonicBasis",
     "HarmonicSetError",
     "ImproperSystemError",
+    "InfeasibleBoundError",
     "NonFiniteError",
     "OutputInjection",
     "PiecewiseLinearSignal",
     "Plant",
     "Problem",
+    "SimResult",
+    "SimulationError",
     "SpecError",
     "StabilizedPlant",
+    "SynthesisError",
     "UnobservablePairError",
     "UnstablePlantError",
     "UnsupportedSystemError",
@@ -62,4 +70,5 @@ __all__ = [
     "reparameterize",
     "reparameterize_estimator",
     "sigma_max",
+    "simulate",
 ]

@@ -11,16 +11,22 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from afcsynth.errors import AfcsynthError
+from afcsynth import synthesis as syn
+from afcsynth.certificate import CertificateReport, verify_certificate, verify_certificate_file
+from afcsynth.errors import AfcsynthError, SpecError
+from afcsynth.norms import hinf_norm
 from afcsynth.spec import Problem, builtin_examples, load_spec
+from afcsynth.synthesis import GainDesign
 
 __all__ = ["main", "model_summary"]
 
 EXIT_OK = 0
+EXIT_INVALID = 1
 EXIT_BAD_INPUT = 2
 
 
@@ -107,6 +113,138 @@ def _cmd_examples(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _parse_poles(text: str) -> list[complex]:
+    try:
+        return [complex(p.strip().replace("i", "j")) for p in text.split(",") if p.strip()]
+    except ValueError:
+        raise SpecError(
+            f"{text!r} is not a comma-separated list of complex numbers such as '-0.6+1.2j'",
+            "--poles",
+        ) from None
+
+
+def _spec_poles(problem: Problem) -> list[complex] | None:
+    raw = problem.controller.get("poles")
+    if raw is None:
+        return None
+    return [complex(str(p).replace("i", "j")) for p in raw]
+
+
+def _design(problem: Problem, args: argparse.Namespace) -> GainDesign:
+    model = problem.model()
+    beta = args.beta if args.beta is not None else problem.uncertainty.beta
+    weight = problem.uncertainty.weight
+    method = args.method
+    if method == "place":
+        poles = _parse_poles(args.poles) if args.poles else _spec_poles(problem)
+        return syn.place(model, poles, sigma=args.sigma)
+    if method == "gradient":
+        gamma = args.gamma
+        if gamma is None:
+            gamma = problem.controller.get("gamma", problem.controller.get("gradient_gamma"))
+        if gamma is None:
+            raise SpecError(
+                "the gradient method needs --gamma (or controller.gamma in the spec)", "--gamma"
+            )
+        return syn.gradient(model, float(gamma))
+    if method == "kalman":
+        return syn.kalman(model, args.process_noise, args.measurement_noise)
+    if method == "hinf":
+        if weight is not None and args.beta is None:
+            return syn.hinf(
+                model,
+                weight=weight,
+                decay=args.decay or 0.0,
+                formulation=args.formulation,
+                backoff=args.backoff,
+            )
+        if beta is None and args.decay is None:
+            raise SpecError("hinf needs --beta (or uncertainty.beta) and/or --decay", "--beta")
+        return syn.hinf(
+            model, beta=beta, decay=args.decay, formulation=args.formulation, backoff=args.backoff
+        )
+    if method == "fast":
+        if beta is None and args.decay is None:
+            raise SpecError("fast needs --beta (or uncertainty.beta) and/or --decay", "--beta")
+        return syn.hinf_fast(model, decay=args.decay, beta=beta, backoff=args.backoff)
+    if beta is None:
+        raise SpecError("refine needs --beta (or uncertainty.beta in the spec)", "--beta")
+    return syn.refine(model, beta, backoff=args.backoff)
+
+
+def _report_summary(report: CertificateReport) -> dict[str, Any]:
+    """The JSON-ready part of a certificate check."""
+    return {
+        "valid": report.valid,
+        "bound": report.bound,
+        "decay": report.decay,
+        "first_failure": report.first_failure,
+        "failures": list(report.failures),
+        "proof": report.proof,
+        "claim": report.claim,
+        "margins": {k: float(v) for k, v in report.margins.items()},
+        "elapsed": report.elapsed,
+    }
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    problem = load_spec(args.spec)
+    design = _design(problem, args)
+    report = None if design.certificate is None else verify_certificate(design.certificate)
+    doc = design.to_dict()
+    doc["spec"] = problem.source
+    doc["certified"] = bool(report is not None and report.valid)
+    doc["certificate_check"] = None if report is None else _report_summary(report)
+    doc["hinf_norm"] = hinf_norm(design.K_L)[0]
+    if args.out:
+        Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")
+    if args.json:
+        json.dump(doc, sys.stdout)
+        sys.stdout.write("\n")
+        return EXIT_OK
+    d = design.diagnostics
+    print(f"{problem.name}: method {design.method} — {d.status.value}: {d.message}")
+    print("L_d = [" + " ".join(f"{x:.6g}" for x in design.L[:, 0]) + "]")
+    print(f"observer poles: {np.array2string(np.sort_complex(design.poles), precision=4)}")
+    print(
+        f"spectral abscissa {design.spectral_abscissa:.6g}; ||K_L||inf = {doc['hinf_norm']:.6g}"
+        f" (interpolation bound {design.model.interpolation_bound:.6g})"
+    )
+    if report is None:
+        print("no certificate (this method makes no robustness claim)")
+    elif report.valid:
+        print(
+            f"certified: ||K_L||inf < {report.bound:.6g}, decay > {report.decay:.6g} "
+            f"(independent check: {report.proof})"
+        )
+    else:
+        print(f"NOT certified: {report.first_failure}")
+    if args.out:
+        print(f"design written to {args.out}")
+    return EXIT_OK
+
+
+def _cmd_certify(args: argparse.Namespace) -> int:
+    path = Path(args.design)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SpecError(f"cannot be read: {exc.strerror}", str(path)) from exc
+    report = verify_certificate_file(text)
+    if not report.readable:
+        raise SpecError(f"is not a design or certificate file: {report.first_failure}", str(path))
+    if args.json:
+        json.dump(_report_summary(report), sys.stdout)
+        sys.stdout.write("\n")
+    elif report.valid:
+        print(
+            f"valid: ||K_L||inf < {report.bound:.6g}, decay > {report.decay:.6g} ({report.proof})"
+        )
+    else:
+        print(f"INVALID: {report.first_failure}")
+    return EXIT_OK if report.valid else EXIT_INVALID
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``afcsynth`` command."""
     parser = argparse.ArgumentParser(
@@ -118,6 +256,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("spec", help="a spec file (TOML) or a built-in example name such as 4.3")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_cmd_model)
+    d = sub.add_parser("design", help="design the DOB-AFC gain L_d for a spec file")
+    d.add_argument("spec", help="a spec file (TOML) or a built-in example name")
+    d.add_argument(
+        "--method", required=True, choices=["place", "kalman", "gradient", "hinf", "fast", "refine"]
+    )
+    d.add_argument(
+        "--poles", help="comma-separated poles for place, written --poles=-0.6,-0.6+0.6j,-0.6-0.6j"
+    )
+    d.add_argument("--sigma", type=float, help="decay of the default pole rule of place")
+    d.add_argument("--gamma", type=float, help="adaptation gain of the gradient method")
+    d.add_argument("--beta", type=float, help="uncertainty bound: ask for ||K_L||inf < 1/beta")
+    d.add_argument("--decay", type=float, help="decay rate alpha for hinf / fast")
+    d.add_argument("--formulation", choices=["shifted", "unshifted"], default="shifted")
+    d.add_argument("--backoff", type=float, default=1e-2, help="relative gap above the LMI infimum")
+    d.add_argument("--process-noise", type=float, default=1.0, help="Kalman process weight Q")
+    d.add_argument(
+        "--measurement-noise", type=float, default=1.0, help="Kalman measurement weight R"
+    )
+    d.add_argument("--out", help="write the design and its certificate to this JSON file")
+    d.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    d.set_defaults(func=_cmd_design)
+    c = sub.add_parser("certify", help="check a design or certificate file independently")
+    c.add_argument("design", help="a DESIGN.json written by 'afcsynth design' or a certificate")
+    c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    c.set_defaults(func=_cmd_certify)
     e = sub.add_parser("examples", help="list the built-in thesis examples")
     e.set_defaults(func=_cmd_examples)
     return parser

@@ -49,3 +49,40 @@ def test_bad_spec_exits_2_without_traceback(tmp_path: Path) -> None:
 def test_examples_listing(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["examples"]) == 0
     assert "example_4_3" in capsys.readouterr().out
+
+
+def test_design_and_certify_round_trip(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "d.json"
+    assert (
+        main(["design", "4.3", "--method", "fast", "--beta", "0.5", "--out", str(out), "--json"])
+        == 0
+    )
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["certified"] is True
+    assert doc["hinf_norm"] < 2.0
+    assert len(doc["L"]) == 7
+    assert main(["certify", str(out)]) == 0
+    # tamper: lower the claimed bound by 1 %
+    data = json.loads(out.read_text())
+    data["certificate"]["gamma"] *= 0.99
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    assert main(["certify", str(bad)]) == 1
+    assert "INVALID" in capsys.readouterr().out
+    junk = tmp_path / "junk.json"
+    junk.write_text("{not json")
+    assert main(["certify", str(junk)]) == 2
+    assert main(["certify", str(tmp_path / "missing.json")]) == 2
+
+
+def test_design_place_reports_no_certificate(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["design", "4.3", "--method", "place", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["certified"] is False and doc["certificate"] is None
+    assert doc["L"][0] == pytest.approx(-1.7453, abs=5e-5)
+
+
+def test_design_refuses_impossible_bound(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["design", "4.3", "--method", "hinf", "--beta", "0.7"]) == 2
+    assert "interpolation bound" in capsys.readouterr().err
+    assert main(["design", "4.3", "--method", "place", "--poles=-1,x"]) == 2
