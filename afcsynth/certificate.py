@@ -617,6 +617,23 @@ class _Data:
     P_decay: NDArray[np.float64] | None
 
 
+def _scaled(
+    name: str, mat: NDArray[Any], err: NDArray[np.float64]
+) -> tuple[str, NDArray[Any], float]:
+    """Apply the congruence D·M·D with D = diag(2^k_i) ≈ |M_ii|^(−1/2), then bound the error.
+
+    A congruence by a positive diagonal matrix preserves definiteness, and scaling by
+    powers of two is exact in binary floating point, so this costs no rigour; it makes
+    the diagonal of order one, which a badly scaled plant (|P̄1| ~ 1e9, γ ~ 1e−9) needs.
+    The entrywise error bound scales the same way: |D(M − M̂)D| ≤ D·G·D.
+    """
+    diag = np.abs(np.diag(mat).astype(float))
+    k = np.where(diag > 0, -np.round(0.5 * np.log2(np.where(diag > 0, diag, 1.0))), 0.0)
+    d = np.exp2(k)
+    dm = d.astype(mat.dtype)
+    return name, mat * dm[:, None] * dm[None, :], _row_sum_bound(err * d[:, None] * d[None, :])
+
+
 def _conditions(data: _Data, arith: _Arith) -> list[tuple[str, NDArray[Any], float]]:
     """The matrices to prove positive definite, formed in ``arith``, with error bounds.
 
@@ -635,7 +652,7 @@ def _conditions(data: _Data, arith: _Arith) -> list[tuple[str, NDArray[Any], flo
     a_l = ad - lc
     r_l = u * _absf(lc) + u * _absf(a_l) + data.r_data
     eye = np.eye(n, dtype=dt)
-    out: list[tuple[str, NDArray[Any], float]] = [("P", p, 0.0)]
+    out: list[tuple[str, NDArray[Any], float]] = [_scaled("P", p, np.zeros(p.shape))]
     if data.formulation == "weighted":
         assert data.weight is not None
         aw, bw, cw, dw = (w.astype(dt) for w in data.weight)
@@ -652,18 +669,18 @@ def _conditions(data: _Data, arith: _Arith) -> list[tuple[str, NDArray[Any], flo
     else:
         a_hat, r_a, b_cl, c_cl = a_l, r_l, ll, fd
     mat, err = _brl(a_hat, r_a, b_cl, c_cl, p, data.gamma, arith)
-    out.append(("LMI", -mat, _row_sum_bound(err)))
+    out.append(_scaled("LMI", -mat, err))
     if data.alpha > 0 and data.formulation in ("unshifted", "weighted"):
         if data.P_decay is None:
             pd = p[:n, :n]
         else:
             pd = data.P_decay.astype(dt)
-            out.append(("P_decay", pd, 0.0))
+            out.append(_scaled("P_decay", pd, np.zeros(pd.shape)))
         h, g = _lyapunov_term(a_l, r_l, pd, arith)
         two_ap = dt(2.0 * data.alpha) * pd
         dec = h + two_ap
         g = g + u * _absf(two_ap) + u * _absf(dec)
-        out.append(("decay LMI", -dec, _row_sum_bound(g)))
+        out.append(_scaled("decay LMI", -dec, g))
     return out
 
 

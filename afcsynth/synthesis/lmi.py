@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from afcsynth._checks import readonly
-from afcsynth.certificate import Certificate
+from afcsynth.certificate import Certificate, verify_certificate
 from afcsynth.errors import DimensionError, InfeasibleBoundError, SynthesisError, UnstablePlantError
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis._common import positive
@@ -57,6 +57,7 @@ COND_LIMIT = 1e12
 """Largest condition number of P for which L_d = P⁻¹Y is trusted."""
 P_BOUND = 1e6
 """Upper bound on P (normalised problem) in the margin-maximising stage, keeping it bounded."""
+_MAX_RECOVERIES = 2
 DEFAULT_BACKOFF = 1e-2
 """Relative gap kept between the design bound and the LMI infimum (and below 1/β)."""
 
@@ -388,27 +389,46 @@ def hinf(
         alpha = lo
     gamma_inf = inf_sol.gamma
     design_gamma = goal if goal is not None else gamma_inf * (1.0 + bo)
-    sol = run(alpha, design_gamma)
-    if sol.status is not Status.OPTIMAL or sol.L is None or sol.P is None:
-        _raise_status(sol)
-    assert sol.L is not None and sol.P is not None
     plant = model.plant
-    cert = Certificate(
-        A=plant.A,
-        B=plant.B,
-        C=plant.C,
-        D=plant.D,
-        period=model.basis.period,
-        harmonics=model.basis.harmonics,
-        dc=model.basis.dc,
-        L=readonly(sol.L),
-        gamma=float(design_gamma),
-        alpha=float(alpha),
-        formulation=form,
-        P=readonly(sol.P),
-        weight=w,
-        method="hinf",
-    )
+    notes: list[str] = []
+    for attempt in range(_MAX_RECOVERIES + 1):
+        sol = run(alpha, design_gamma)
+        if sol.status is not Status.OPTIMAL or sol.L is None or sol.P is None:
+            _raise_status(sol)
+        assert sol.L is not None and sol.P is not None
+        cert = Certificate(
+            A=plant.A,
+            B=plant.B,
+            C=plant.C,
+            D=plant.D,
+            period=model.basis.period,
+            harmonics=model.basis.harmonics,
+            dc=model.basis.dc,
+            L=readonly(sol.L),
+            gamma=float(design_gamma),
+            alpha=float(alpha),
+            formulation=form,
+            P=readonly(sol.P),
+            weight=w,
+            method="hinf",
+        )
+        report = verify_certificate(cert)
+        if report.valid:
+            break
+        if attempt == _MAX_RECOVERIES:
+            raise SynthesisError(
+                f"the LMI solution does not pass the independent certificate check "
+                f"({report.first_failure}) even after {'; '.join(notes)}. "
+                f"{Status.UNCERTIFIED.advice}",
+                Status.UNCERTIFIED.value,
+            )
+        # Sound recovery: a larger bound (or a smaller decay) only weakens the claim.
+        if goal is None:
+            design_gamma *= 1.0 + bo
+            notes.append(f"bound backed off to {design_gamma:.8g} ({report.first_failure})")
+        else:
+            alpha *= 0.9
+            notes.append(f"decay lowered to {alpha:.6g} ({report.first_failure})")
     diag = Diagnostics(
         status=sol.status,
         solver="CLARABEL via cvxpy",
@@ -418,6 +438,7 @@ def hinf(
         message=(
             f"{form} LMI: infimum gamma* = {gamma_inf:.8g}, design bound {design_gamma:.8g}, "
             f"decay {alpha:.6g}, {solves} solve(s), cond(P) = {sol.cond_P:.2e}"
+            + "".join(f"; {n}" for n in notes)
         ),
         extra={
             "gamma_inf": gamma_inf,
@@ -428,6 +449,7 @@ def hinf(
             "interpolation_bound": floor,
             "scaling": {"omega": sc.omega, "c": sc.c},
             "last_solve_time": sol.solve_time,
+            "recoveries": notes,
         },
     )
     params = {
@@ -437,7 +459,7 @@ def hinf(
         "formulation": form,
         "backoff": bo,
     }
-    return GainDesign(model, readonly(sol.L), "hinf", params, diag, cert)
+    return GainDesign(model, cert.L, "hinf", params, diag, cert)
 
 
 def lmi_infimum(
