@@ -112,24 +112,46 @@ _MAX_RECOVERIES = 6
 _ROUNDING_SAFETY = 10.0
 
 
+def _block_weights(model: DisturbanceModel, x_c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """diag(X_C) averaged over each harmonic's (cos, sin) pair: a balancing weight W.
+
+    W is constant on every 2×2 block, so it commutes with A_d and 𝓛⁻¹(W) = 2αW.
+    """
+    w = np.diag(x_c).copy()
+    off = int(model.basis.dc)
+    pair = 0.5 * (w[off::2] + w[off + 1 :: 2])
+    w[off::2] = pair
+    w[off + 1 :: 2] = pair
+    return np.asarray(w)
+
+
 def _lyapunov_matrix(
     model: DisturbanceModel, gram: ShiftedGramians, g: float
 ) -> tuple[NDArray[np.float64], float, float]:
-    """P = γX_C − X_F/γ − (λ_min/2)I, the LMI margin ε it leaves, and the margin needed.
+    """P = γX_C − X_F/γ − μW, the relative LMI margin it leaves, and the margin needed.
 
-    The Schur-complemented shifted LMI equals −εI with ε = λ_min·α in exact arithmetic.
-    Forming the LMI in floating point perturbs it by about n·u·(2‖A_α‖‖P‖ + γ‖C_d‖² +
-    ‖F_d‖²/γ); a margin below a safety multiple of that could not be certified.
+    In the coordinates balanced by W (x_b = W^{1/2}x, W the per-harmonic diagonal of X_C)
+    P_b = W^{−1/2}(γX_C − X_F/γ)W^{−1/2} − μI with μ = λ_min/2, and the
+    Schur-complemented shifted LMI equals −2αμW exactly, i.e. −2αμI in balanced
+    coordinates. Forming the LMI in floating point perturbs it by about
+    n·u·(2‖A_α‖‖P_b‖ + γ‖C_b‖² + ‖F_b‖²/γ); a margin below a safety multiple of that
+    could not be certified, and is refused.
     """
     n = model.size
+    w = _block_weights(model, gram.X_C)
+    r = 1.0 / np.sqrt(w)
     p_nom = g * gram.X_C - gram.X_F / g
-    eig = np.linalg.eigvalsh(p_nom)
+    p_bal = p_nom * r[:, None] * r[None, :]
+    eig = np.linalg.eigvalsh(p_bal)
     lam_min, lam_max = float(eig[0]), float(eig[-1])
     alpha = gram.alpha
-    p = p_nom - 0.5 * lam_min * np.eye(n)
-    eps = lam_min * alpha
+    mu = 0.5 * lam_min
+    p = p_nom - mu * np.diag(w)
+    eps = 2 * alpha * mu
     norm_a = float(np.max(model.basis.frequencies)) + alpha
-    scale = 2 * norm_a * lam_max + g * float(np.sum(model.C_d**2)) + n / g
+    c_b = model.C_d[0] * r
+    f_b = model.F_d[0] * r
+    scale = 2 * norm_a * lam_max + g * float(c_b @ c_b) + float(f_b @ f_b) / g
     needed = _ROUNDING_SAFETY * n * np.finfo(float).eps * scale
     return (p + p.T) / 2, eps, needed
 
@@ -162,6 +184,7 @@ def hinf_fast(
     beta: float | None = None,
     gamma: float | None = None,
     backoff: float = DEFAULT_BACKOFF,
+    verify: bool = True,
 ) -> GainDesign:
     """H∞ gain for the shifted bounded real lemma, in closed form (no SDP).
 
@@ -177,6 +200,11 @@ def hinf_fast(
     ``hinf_fast(model, beta=β)``
         Maximise the decay subject to ‖K_L‖∞ < 1/β: α is the largest decay with
         γ*(α)(1 + backoff) ≤ γ_b = (1/β)/(1 + backoff).
+
+    verify : bool
+        Run :func:`~afcsynth.certificate.verify_certificate` on the result and refuse it
+        (``SynthesisError`` with status ``uncertified``) if the check fails. ``False``
+        skips the check (for timing); the design's ``certified`` property still runs it.
 
     Returns
     -------
@@ -293,4 +321,14 @@ def hinf_fast(
         },
     )
     params = {"decay": decay, "beta": beta, "gamma": gamma, "backoff": bo}
-    return GainDesign(model, readonly(gain), "hinf_fast", params, diag, cert)
+    design_out = GainDesign(model, readonly(gain), "hinf_fast", params, diag, cert)
+    if verify and not design_out.certified:
+        report = design_out.certificate_report
+        assert report is not None
+        raise SynthesisError(
+            f"the closed-form certificate does not pass the independent check "
+            f"({report.first_failure}). {Status.UNCERTIFIED.advice} Lower the decay, allow "
+            "a larger bound, or use hinf (SDP) for this problem.",
+            Status.UNCERTIFIED.value,
+        )
+    return design_out

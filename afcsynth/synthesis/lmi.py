@@ -99,10 +99,11 @@ def weight_state_space(weight: Any) -> tuple[NDArray[np.float64], ...]:
 
 @dataclass(frozen=True)
 class _Scaling:
-    """Normalisation s = ω_s s', C_d = c C'. Physical L_d = (ω_s/c)L', P = k P'."""
+    """Normalisation s = ω_s s', x_d = T x', C_d T = c C'. L_d = (ω_s/c) T L', P = k T⁻¹P'T⁻¹."""
 
     omega: float
     c: float
+    t: NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -120,7 +121,12 @@ class _Solution:
 
 def _scaling(model: DisturbanceModel) -> _Scaling:
     omega = float(max(np.max(model.basis.frequencies), model.basis.fundamental))
-    return _Scaling(omega, float(np.linalg.norm(model.C_d)))
+    # x_d = T x', T = diag(t): t = |P̄1(jω_k)|^(−1/2) per harmonic balances C_d T against
+    # F_d T. It commutes with A_d (constant on each rotation block), so A_d is unchanged.
+    mags = np.abs(model.p1)
+    per_order = 1.0 / np.sqrt(mags / np.exp(np.mean(np.log(mags))))
+    t = np.repeat(per_order, [1] * int(model.basis.dc) + [2] * len(model.basis.harmonics))
+    return _Scaling(omega, float(np.linalg.norm(model.C_d[0] * t)), readonly(t))
 
 
 def _solve(
@@ -138,8 +144,8 @@ def _solve(
     """
     n = model.size
     a = model.A_d / sc.omega
-    c = model.C_d / sc.c
-    f = model.F_d
+    c = model.C_d * sc.t / sc.c
+    f = model.F_d * sc.t
     al = alpha / sc.omega
     p = cp.Variable((n, n), symmetric=True)
     y = cp.Variable((n, 1))
@@ -224,7 +230,9 @@ def _solve(
         )
     pv = (p.value + p.value.T) / 2
     cond = float(np.linalg.cond(pv))
-    gain_n = np.linalg.solve(pv, y.value)
+    gain_n = sc.t[:, None] * np.linalg.solve(pv, y.value)  # back to x_d = T x'
+    pv = pv / np.outer(sc.t, sc.t)  # P = T⁻¹ P' T⁻¹
+    pv = (pv + pv.T) / 2  # exactly symmetric again
     gamma_n = float(g.value) if gamma_fixed is None else float(g)
     if weight is None:
         gamma = gamma_n / sc.c
