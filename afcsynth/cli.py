@@ -245,6 +245,54 @@ def _cmd_certify(args: argparse.Namespace) -> int:
     return EXIT_OK if report.valid else EXIT_INVALID
 
 
+def _design_gain(path: str) -> np.ndarray:
+    """L_d from a design file written by ``afcsynth design``."""
+    try:
+        doc = json.loads(Path(path).read_text())
+        gain = np.asarray(doc["L"], dtype=float).reshape(-1, 1)
+    except OSError as exc:
+        raise SpecError(f"cannot be read: {exc.strerror}", path) from exc
+    except (ValueError, KeyError, TypeError) as exc:
+        raise SpecError(f"is not a design file written by 'afcsynth design' ({exc})", path) from exc
+    return gain
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from afcsynth.simulate import simulate
+    from afcsynth.simulate.plots import plot_error
+
+    problem = load_spec(args.spec)
+    controller = None if args.design is None else _design_gain(args.design)
+    if controller is not None and controller.shape[0] != problem.basis.size:
+        raise SpecError(
+            f"has a gain of {controller.shape[0]} states but the spec's basis has "
+            f"{problem.basis.size}",
+            args.design,
+        )
+    result = simulate(problem, controller)
+    summary = result.summary(problem.simulation.rms_window)
+    summary["spec"] = problem.source
+    summary["design"] = args.design
+    if args.plot:
+        plot_error(result).savefig(args.plot, dpi=120)
+        summary["plot"] = args.plot
+    if args.json:
+        json.dump(summary, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        lo, hi = summary["rms_window"]
+        print(
+            f"{problem.name}: {summary['scheme']} ({summary['engine']} engine), "
+            f"{summary['t_final']:g} s simulated in {summary['wall_time']:.3g} s"
+        )
+        print(f"RMS e over [{lo:g}, {hi:g}] s = {summary['rms_e']:.6g}")
+        if "rms_d_error" in summary:
+            print(f"RMS d1 - d1hat over [{lo:g}, {hi:g}] s = {summary['rms_d_error']:.6g}")
+        if args.plot:
+            print(f"figure written to {args.plot}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``afcsynth`` command."""
     parser = argparse.ArgumentParser(
@@ -277,6 +325,14 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", help="write the design and its certificate to this JSON file")
     d.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     d.set_defaults(func=_cmd_design)
+    sm = sub.add_parser(
+        "simulate", help="simulate a spec's loop (with a designed gain, or its scheme)"
+    )
+    sm.add_argument("spec", help="a spec file (TOML) or a built-in example name")
+    sm.add_argument("--design", help="a DESIGN.json from 'afcsynth design': simulate its DOB-AFC")
+    sm.add_argument("--plot", help="save the error trace to this PNG file")
+    sm.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    sm.set_defaults(func=_cmd_simulate)
     c = sub.add_parser("certify", help="check a design or certificate file independently")
     c.add_argument("design", help="a DESIGN.json written by 'afcsynth design' or a certificate")
     c.add_argument("--json", action="store_true", help="print one JSON object on stdout")

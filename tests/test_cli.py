@@ -86,3 +86,17 @@ def test_design_refuses_impossible_bound(capsys: pytest.CaptureFixture[str]) -> 
     assert main(["design", "4.3", "--method", "hinf", "--beta", "0.7"]) == 2
     assert "interpolation bound" in capsys.readouterr().err
     assert main(["design", "4.3", "--method", "place", "--poles=-1,x"]) == 2
+
+
+def test_simulate_json_with_a_design(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    design = tmp_path / "d.json"
+    assert main(["design", "4.3", "--method", "place", "--out", str(design)]) == 0
+    capsys.readouterr()
+    assert main(["simulate", "4.3", "--design", str(design), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["engine"] == "exact"
+    assert out["rms_window"] == [70.0, 100.0]
+    assert out["rms_e"] < 1e-9  # the thesis's placement gain converges (thesis prints 1.9e-9)
+    wrong = tmp_path / "wrong.json"
+    wrong.write_text(json.dumps({"L": [1.0, 2.0]}))
+    assert main(["simulate", "4.3", "--design", str(wrong)]) == 2

@@ -1,0 +1,140 @@
+"""Campaign (b): every synthesis method on random plants and harmonic sets.
+
+Per case: a random stable plant and harmonic set, a bound 1/β between 1.1 and 3 times
+the interpolation bound, and the methods below. A returned design counts as *certified*
+only if ``verify_certificate`` passes; for it the error dynamics must be stable and a
+simulated sinusoid at K_L's peak frequency must show an L2 gain ≤ γ(1 + 1e−3). Anything
+else must end in a typed afcsynth error. A *silent* failure is a certified design that
+breaks a check, or an untyped exception.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import expm
+
+import afcsynth as afc
+from afcsynth import synthesis as syn
+from reliability.generators import random_problem
+
+__all__ = ["METHODS", "SynthesisCampaign", "run_synthesis_campaign", "sinusoid_gain"]
+
+METHODS: dict[str, Callable[[afc.DisturbanceModel, float], syn.GainDesign]] = {
+    "hinf_fast": lambda m, b: syn.hinf_fast(m, beta=b),
+    "hinf_shifted": lambda m, b: syn.hinf(m, beta=b),
+    "hinf_unshifted": lambda m, b: syn.hinf(m, beta=b, formulation="unshifted"),
+    "place": lambda m, b: syn.place(m),
+    "kalman": lambda m, b: syn.kalman(m, 1.0, 1e-2),
+    "gradient": lambda m, b: syn.best_gradient_gamma(m),
+}
+
+
+@dataclass
+class SynthesisCampaign:
+    """Counts per method and outcome."""
+
+    cases: int = 0
+    invalid_problems: Counter[str] = field(default_factory=Counter)
+    designs: Counter[str] = field(default_factory=Counter)
+    certified: Counter[str] = field(default_factory=Counter)
+    uncertified: Counter[str] = field(default_factory=Counter)  # certificate present, check failed
+    typed_failures: Counter[str] = field(default_factory=Counter)
+    silent_failures: list[str] = field(default_factory=list)
+    unstable: int = 0
+    worst_gain_ratio: float = 0.0  # max simulated L2 gain / γ over certified designs
+    seconds: float = 0.0
+    notes: list[str] = field(default_factory=list)
+
+
+def sinusoid_gain(design: syn.GainDesign, w: float) -> float:
+    """L2 gain of K_L for u = sin(ωt) from rest, over the last 5 periods of a long run.
+
+    Exact zero-order-free propagation: the loop is augmented with the sinusoid's
+    generator and stepped with one matrix exponential.
+    """
+    a, b, c = design.A_L, design.L, design.model.F_d
+    n = a.shape[0]
+    w = max(w, 1e-3 * design.model.basis.fundamental)
+    decay = max(-design.spectral_abscissa, 1e-6)
+    period = 2 * np.pi / w
+    t_end = max(30.0 / decay, 20 * period)
+    steps_per_period = 64
+    n_periods = int(np.ceil(t_end / period))
+    if n_periods * steps_per_period > 400_000:
+        n_periods = 400_000 // steps_per_period
+    h = period / steps_per_period
+    big = np.zeros((n + 2, n + 2))
+    big[:n, :n] = a
+    big[:n, n : n + 1] = b  # input = first exosystem state = sin(ωt)
+    big[n, n + 1] = w
+    big[n + 1, n] = -w
+    step = expm(big * h)
+    x = np.zeros(n + 2)
+    x[n + 1] = 1.0  # z = [sin, cos]: d/dt sin = ω cos, d/dt cos = −ω sin
+    ys, us = [], []
+    total = n_periods * steps_per_period
+    keep = 5 * steps_per_period
+    for k in range(total):
+        x = step @ x
+        if k >= total - keep:
+            ys.append(float((c @ x[:n])[0]))
+            us.append(x[n])
+    y, u = np.array(ys), np.array(us)
+    return float(np.sqrt(np.sum(y * y) / np.sum(u * u)))
+
+
+def run_synthesis_campaign(cases: int, seed: int = 20261213) -> SynthesisCampaign:
+    """Run ``cases`` random problems through every method of :data:`METHODS`."""
+    rng = np.random.default_rng(seed)
+    out = SynthesisCampaign()
+    start = time.perf_counter()
+    for i in range(cases):
+        plant, basis = random_problem(rng)
+        ratio = float(rng.uniform(1.1, 3.0))
+        out.cases += 1
+        try:
+            model = afc.reparameterize(plant, basis)
+        except afc.AfcsynthError as exc:
+            out.invalid_problems[type(exc).__name__] += 1
+            continue
+        beta = 1.0 / (ratio * model.interpolation_bound)
+        for name, method in METHODS.items():
+            try:
+                design = method(model, beta)
+            except afc.AfcsynthError as exc:
+                key = f"{name}: {type(exc).__name__}" + (
+                    f" ({exc.status})" if isinstance(exc, afc.SynthesisError) else ""
+                )
+                out.typed_failures[key] += 1
+                continue
+            except Exception as exc:
+                out.silent_failures.append(f"case {i} {name}: untyped {type(exc).__name__}: {exc}")
+                continue
+            out.designs[name] += 1
+            if design.spectral_abscissa >= 0:
+                out.unstable += 1
+                if design.certified:
+                    out.silent_failures.append(f"case {i} {name}: certified but unstable")
+                continue
+            if design.certificate is None:
+                continue
+            if not design.certified:
+                out.uncertified[name] += 1
+                out.notes.append(f"case {i} {name}: {design.certificate_report.first_failure}")
+                continue
+            out.certified[name] += 1
+            gamma = design.certificate.gamma
+            value, peak = afc.hinf_norm(design.K_L)
+            gain = sinusoid_gain(design, peak)
+            out.worst_gain_ratio = max(out.worst_gain_ratio, gain / gamma)
+            if gain > gamma * (1 + 1e-3) or value >= gamma:
+                out.silent_failures.append(
+                    f"case {i} {name}: simulated gain {gain:.6g}, norm {value:.6g}, γ {gamma:.6g}"
+                )
+    out.seconds = time.perf_counter() - start
+    return out
