@@ -320,12 +320,18 @@ class Plant:
         k = (
             as_matrix("K", K, (1, n))
             if K is not None
-            else readonly(_place("state_poles", self.A, self.B, state_poles))
+            else readonly(
+                _place("state_poles", self.A, self.B, state_poles, "uncontrollable from u")
+            )
         )
         ll = (
             as_matrix("L", L, (n, 1))
             if L is not None
-            else readonly(_place("observer_poles", self.A.T, self.C.T, observer_poles).T)
+            else readonly(
+                _place(
+                    "observer_poles", self.A.T, self.C.T, observer_poles, "unobservable from y"
+                ).T
+            )
         )
         return StabilizedPlant(self, k, ll)
 
@@ -339,24 +345,66 @@ class Plant:
         f = (
             as_matrix("F", F, (n, 1))
             if F is not None
-            else readonly(_place("poles", self.A.T, self.C.T, poles).T)
+            else readonly(_place("poles", self.A.T, self.C.T, poles, "unobservable from y").T)
         )
         return OutputInjection(self, f)
 
 
+_RANK_RTOL = 1e-9
+
+
+def _reachable_basis(
+    a: NDArray[np.float64], b: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], int]:
+    """Orthogonal T whose first r columns span the reachable subspace of (a, b), and r."""
+    n = a.shape[0]
+    blocks = [b]
+    for _ in range(n - 1):
+        blocks.append(a @ blocks[-1])
+    ctrb = np.hstack(blocks)
+    u, sv, _ = np.linalg.svd(ctrb)
+    scale = sv[0] if sv.size and sv[0] > 0 else 1.0
+    r = int(np.sum(sv > _RANK_RTOL * scale))
+    return u, r
+
+
 def _place(
-    name: str, a: NDArray[np.float64], b: NDArray[np.float64], poles: Any
+    name: str, a: NDArray[np.float64], b: NDArray[np.float64], poles: Any, role: str
 ) -> NDArray[np.float64]:
+    """Gain K with λ(a − bK) = poles; modes that b cannot move stay fixed (PBH/Kalman).
+
+    ``role`` words the error: "uncontrollable from u" or "unobservable from y". A fixed
+    mode must be stable (else the loop cannot be stabilised: named in the error); the
+    poles then list only the n − (number of fixed modes) movable ones.
+    """
     p = np.asarray(poles, dtype=complex).reshape(-1)
-    if p.size != a.shape[0]:
-        raise DimensionError(f"{name} must list {a.shape[0]} poles, got {p.size}.")
     if not np.all(np.isfinite(p)):
         raise DimensionError(f"{name} must be finite, got {p.tolist()!r}.")
+    n = a.shape[0]
+    t, r = _reachable_basis(a, b)
+    abar = t.T @ a @ t
+    fixed = np.linalg.eigvals(abar[r:, r:]) if r < n else np.zeros(0, dtype=complex)
+    if fixed.size and np.any(fixed.real >= 0):
+        bad = fixed[fixed.real >= 0]
+        raise UnstablePlantError(
+            f"mode(s) {np.array2string(bad, precision=4)} are {role} and not stable, so no "
+            f"gain can move them: the plant is not stabilisable/detectable with {name}."
+        )
+    if p.size != r:
+        extra = (
+            f" ({n - r} mode(s) {np.array2string(fixed, precision=4)} are {role} and stay "
+            "fixed; list only the movable ones)"
+            if r < n
+            else ""
+        )
+        raise DimensionError(f"{name} must list {r} poles, got {p.size}{extra}.")
     try:
-        res = place_poles(a, b, p)
+        res = place_poles(abar[:r, :r], (t.T @ b)[:r], p)
     except ValueError as exc:
         raise DimensionError(f"cannot place {name} = {p.tolist()!r}: {exc}") from exc
-    return np.asarray(res.gain_matrix, dtype=float)
+    k_bar = np.zeros((b.shape[1], n))
+    k_bar[:, :r] = np.asarray(res.gain_matrix, dtype=float)
+    return np.asarray(k_bar @ t.T)
 
 
 @dataclass(frozen=True, eq=False)
@@ -392,6 +440,19 @@ class StabilizedPlant:
         """λ(A − BK)."""
         p = self.open_loop
         return np.asarray(np.linalg.eigvals(p.A - p.B @ self.K), dtype=complex)
+
+    @property
+    def fixed_modes(self) -> NDArray[np.complex128]:
+        """Stable modes no gain could move: uncontrollable from u or unobservable from y."""
+        p = self.open_loop
+        _, rc = _reachable_basis(p.A, p.B)
+        _, ro = _reachable_basis(p.A.T, p.C.T)
+        out = []
+        for a, b, r in ((p.A, p.B, rc), (p.A.T, p.C.T, ro)):
+            if r < p.order:
+                t, _ = _reachable_basis(a, b)
+                out.append(np.linalg.eigvals((t.T @ a @ t)[r:, r:]))
+        return np.asarray(np.concatenate(out) if out else np.zeros(0), dtype=complex)
 
     @property
     def observer_poles(self) -> NDArray[np.complex128]:

@@ -143,3 +143,28 @@ def test_stabilize_argument_errors() -> None:
         p.stabilize(state_poles=[-1, -2], observer_poles=[-1, -2, -3])
     with pytest.raises(afc.UnstablePlantError):
         p.stabilize(K=[0, 0, 0], L=[3.1, 9.3, 6.2])
+
+
+def test_undetectable_unstable_mode_is_named() -> None:
+    # x2 is unstable (+0.5) and invisible in y: no observer can estimate it
+    p = afc.Plant([[-1.0, 0.0], [0.0, 0.5]], [1.0, 1.0], [1.0, 0.0])
+    with pytest.raises(afc.UnstablePlantError, match=r"0\.5.*unobservable from y"):
+        p.stabilize(state_poles=[-2, -3], observer_poles=[-4])
+
+
+def test_detectable_unobservable_stable_mode_is_kept_and_reported() -> None:
+    # x2 (pole −3) is unobservable but stable: the observer places only the observable mode
+    p = afc.Plant([[0.5, 0.0], [0.0, -3.0]], [1.0, 1.0], [1.0, 0.0])
+    with pytest.raises(afc.DimensionError, match=r"must list 1 poles.*unobservable"):
+        p.stabilize(state_poles=[-2, -4], observer_poles=[-5, -6])
+    loop = p.stabilize(state_poles=[-2, -4], observer_poles=[-5])
+    np.testing.assert_allclose(np.sort(loop.observer_poles.real), [-5, -3], atol=1e-10)
+    np.testing.assert_allclose(loop.fixed_modes, [-3], atol=1e-10)
+    np.testing.assert_allclose(np.sort(loop.state_poles.real), [-4, -2], atol=1e-10)
+    assert loop.plant.is_stable()
+
+
+def test_unstabilisable_mode_is_named() -> None:
+    p = afc.Plant([[-1.0, 0.0], [0.0, 2.0]], [1.0, 0.0], [1.0, 1.0])
+    with pytest.raises(afc.UnstablePlantError, match=r"2\..*uncontrollable from u"):
+        p.stabilize(state_poles=[-2], observer_poles=[-3, -4])
