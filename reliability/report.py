@@ -87,7 +87,8 @@ def render(norm_cases: int, problems: int, seed: int) -> str:
         "",
         f"- invalid problems (refused by `reparameterize`): {sum(synth.invalid_problems.values())}"
         + (f" ({dict(synth.invalid_problems)})" if synth.invalid_problems else ""),
-        f"- unstable designs returned: {synth.unstable}",
+        f"- unstable designs returned: {sum(synth.unstable.values())}"
+        + (f" ({dict(synth.unstable)})" if synth.unstable else ""),
         f"- **silent failures: {len(synth.silent_failures)}**",
         f"- worst simulated gain / γ over certified designs: {synth.worst_gain_ratio:.6f}",
         f"- time: {synth.seconds:.0f} s",

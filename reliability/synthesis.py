@@ -45,7 +45,7 @@ class SynthesisCampaign:
     uncertified: Counter[str] = field(default_factory=Counter)  # certificate present, check failed
     typed_failures: Counter[str] = field(default_factory=Counter)
     silent_failures: list[str] = field(default_factory=list)
-    unstable: int = 0
+    unstable: Counter[str] = field(default_factory=Counter)  # silent: returned unstable
     worst_gain_ratio: float = 0.0  # max simulated L2 gain / γ over certified designs
     seconds: float = 0.0
     notes: list[str] = field(default_factory=list)
@@ -117,9 +117,8 @@ def run_synthesis_campaign(cases: int, seed: int = 20261213) -> SynthesisCampaig
                 continue
             out.designs[name] += 1
             if design.spectral_abscissa >= 0:
-                out.unstable += 1
-                if design.certified:
-                    out.silent_failures.append(f"case {i} {name}: certified but unstable")
+                out.unstable[name] += 1
+                out.silent_failures.append(f"case {i} {name}: returned an unstable gain")
                 continue
             if design.certificate is None:
                 continue

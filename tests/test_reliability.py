@@ -21,6 +21,6 @@ def test_norm_campaign_has_no_silent_failure() -> None:
 def test_synthesis_campaign_has_no_silent_failure() -> None:
     r = run_synthesis_campaign(6, seed=3)
     assert not r.silent_failures, r.silent_failures
-    assert r.unstable == 0
+    assert not r.unstable
     assert sum(r.certified.values()) >= 10  # most robust designs are certified
     assert r.worst_gain_ratio <= 1.0 + 1e-3

@@ -13,12 +13,15 @@ from scipy.optimize import linear_sum_assignment
 from scipy.signal import place_poles
 
 from afcsynth._checks import readonly
-from afcsynth.errors import DimensionError
+from afcsynth.errors import DimensionError, SynthesisError
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis._common import as_poles, positive
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
-__all__ = ["AugmentedObserverDesign", "default_poles", "place", "uido"]
+__all__ = ["PLACE_RTOL", "AugmentedObserverDesign", "default_poles", "place", "uido"]
+
+PLACE_RTOL = 1e-6
+"""Largest relative error of an achieved pole before a placement is refused."""
 
 
 def default_poles(model: DisturbanceModel, sigma: float | None = None) -> NDArray[np.complex128]:
@@ -48,6 +51,14 @@ def _place(
     dist = np.abs(achieved[:, None] - poles[None, :]) / np.maximum(1.0, np.abs(poles))[None, :]
     rows, cols = linear_sum_assignment(dist)
     err = float(np.max(dist[rows, cols]))
+    if err > PLACE_RTOL or np.max(achieved.real) >= 0:
+        raise SynthesisError(
+            f"pole placement is numerically unreliable here: the returned gain puts the poles "
+            f"up to {err:.1e} (relative) away from those asked for, largest real part "
+            f"{np.max(achieved.real):.3g}. The problem is ill-conditioned (many harmonics, or "
+            "|P1(jω_k)| spanning many decades); use kalman or hinf_fast instead.",
+            Status.ILL_CONDITIONED.value,
+        )
     diag = Diagnostics(
         status=Status.CLOSED_FORM,
         solver="scipy.signal.place_poles",

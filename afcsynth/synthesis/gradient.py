@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from afcsynth._checks import readonly
+from afcsynth.errors import SynthesisError
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis._common import positive
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
@@ -32,7 +33,17 @@ def gradient(model: DisturbanceModel, gamma: float) -> GainDesign:
     g = positive("gamma", gamma)
     gain = g * model.C_d.T
     diag = Diagnostics(status=Status.CLOSED_FORM, message="L_d = gamma C_d^T")
-    return GainDesign(model, readonly(np.asarray(gain)), "gradient", {"gamma": g}, diag)
+    design = GainDesign(model, readonly(np.asarray(gain)), "gradient", {"gamma": g}, diag)
+    if design.spectral_abscissa >= 0:
+        weakest = int(np.argmin(np.abs(model.p1)))
+        raise SynthesisError(
+            f"with γ = {g:g} the gradient AFC's slowest mode has a computed decay rate "
+            f"{-design.spectral_abscissa:.1e}, i.e. none in floating point: harmonic "
+            f"{model.basis.orders[weakest]} has |P̄1| = {np.abs(model.p1[weakest]):.2e}, and the "
+            "rate scales like γ|P̄1(jω_k)|². Drop that harmonic, or use place, kalman or hinf.",
+            Status.ILL_CONDITIONED.value,
+        )
+    return design
 
 
 def best_gradient_gamma(model: DisturbanceModel) -> GainDesign:
