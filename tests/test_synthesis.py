@@ -242,7 +242,7 @@ def test_every_certificate_the_synthesis_produces_verifies() -> None:
 def test_hinf_fast_refuses_a_margin_below_rounding() -> None:
     """At N = 200 a decay above the harmonic spacing leaves P's margin below rounding."""
     m = _model(200)
-    with pytest.raises(afc.SynthesisError, match="rounding|check") as info:
+    with pytest.raises(afc.SynthesisError, match=r"rounding|check") as info:
         syn.hinf_fast(m, decay=1.0)
     assert info.value.status in ("ill_conditioned", "uncertified")
     assert syn.hinf_fast(m, decay=0.05).certified
