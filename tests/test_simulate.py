@@ -7,6 +7,7 @@ coefficients in closed form), not against a pinned output of the code under test
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 from dataclasses import FrozenInstanceError
@@ -386,8 +387,9 @@ def test_engine_choice_and_refusals() -> None:
         simulate(problem, GradientAfc(problem.model(), 0.5), engine="exact", t_final=1.0)
     with pytest.raises(afc.SpecError, match="observer gain"):
         simulate(problem)
+    unknown = dataclasses.replace(afc.load_spec("4.1_case1"), controller={"scheme": "fuzzy"})
     with pytest.raises(afc.SpecError, match="no simulation block"):
-        simulate(afc.load_spec("4.1_case1"))
+        simulate(unknown)
     with pytest.raises(ValueError, match="regressor"):
         GradientAfc(problem.model(), 0.5, regressor="bogus")
     with pytest.raises(ValueError, match="t0 < t1"):

@@ -2,9 +2,12 @@
 
 Implemented schemes: ``afc_pseudo_gradient`` (3.29, optional ``phase_advance = true``),
 ``gradient`` (3.34) and ``least_squares`` (3.41)–(3.42) (optional ``regressor =
-"steady_state" | "filtered"``), and ``dob_afc`` (4.28, given a gain). The others the
-examples name (``dob`` with a Q-filter, ``uido``, ``disturbance_estimator``) are refused
-with a :class:`~afcsynth.errors.SpecError` until their blocks exist.
+"steady_state" | "filtered"``), ``dob_afc`` (4.28, given a gain), ``dob`` (the Q-filter
+DOB (4.1), ``Q = {num, den}``), ``uido`` (4.13), with ``poles`` for (4.14) or the gain
+``L``) and ``disturbance_estimator`` (3.87), with ``gamma``, the spec's
+``[plant.injection]`` F (F = 0 when absent) and an optional ``observer_L`` for the robust
+observer (3.90). On a plant with ``[plant.stabilize]`` the AFC schemes act on the
+stabilised loop (3.43)–(3.50).
 """
 
 from __future__ import annotations
@@ -18,17 +21,28 @@ from numpy.typing import ArrayLike
 
 from afcsynth.controllers.base import Controller
 from afcsynth.controllers.dob_afc import DobAfc
+from afcsynth.controllers.dob_q import QFilterDob
+from afcsynth.controllers.estimator import DisturbanceEstimator
 from afcsynth.controllers.gradient import GradientAfc
 from afcsynth.controllers.least_squares import LeastSquaresAfc
 from afcsynth.controllers.nominal import REGRESSOR_FORMS
 from afcsynth.controllers.pseudo_gradient import PseudoGradientAfc
+from afcsynth.controllers.uido import UnknownInputObserver
 from afcsynth.errors import SpecError
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.spec import Problem
 
 __all__ = ["IMPLEMENTED_SCHEMES", "controller_from_spec", "dob_afc_from_gain"]
 
-IMPLEMENTED_SCHEMES = ("afc_pseudo_gradient", "gradient", "least_squares", "dob_afc")
+IMPLEMENTED_SCHEMES = (
+    "afc_pseudo_gradient",
+    "gradient",
+    "least_squares",
+    "dob_afc",
+    "dob",
+    "uido",
+    "disturbance_estimator",
+)
 
 
 def _num(table: Mapping[str, Any], key: str, default: float | None = None) -> float:
@@ -98,8 +112,77 @@ def controller_from_spec(problem: Problem, design: Any = None) -> Controller:
             "(e.g. from afcsynth.synthesis), or give controller.L in the spec",
             "controller",
         )
+    if scheme == "dob":
+        return _dob(problem, table)
+    if scheme == "uido":
+        return _uido(problem, table)
+    if scheme == "disturbance_estimator":
+        return _estimator(problem, table)
     raise SpecError(
         f"scheme {scheme!r} has no simulation block yet; implemented: "
         f"{', '.join(IMPLEMENTED_SCHEMES)}",
         "controller.scheme",
     )
+
+
+def _tf_entry(table: Mapping[str, Any], key: str) -> tuple[list[float], list[float]]:
+    where = f"controller.{key}"
+    v = table.get(key)
+    if not isinstance(v, Mapping) or "num" not in v or "den" not in v:
+        raise SpecError("must be a table {num = [...], den = [...]}", where)
+    try:
+        return [float(c) for c in v["num"]], [float(c) for c in v["den"]]
+    except (TypeError, ValueError):
+        raise SpecError("num and den must be lists of numbers", where) from None
+
+
+def _dob(problem: Problem, table: Mapping[str, Any]) -> QFilterDob:
+    q = _tf_entry(table, "Q")
+    try:
+        return QFilterDob(problem.stable_plant, q, problem.basis)
+    except ValueError as exc:
+        raise SpecError(str(exc), "controller.Q") from exc
+
+
+def _uido(problem: Problem, table: Mapping[str, Any]) -> UnknownInputObserver:
+    from afcsynth.synthesis.eigen import uido
+
+    model = problem.model()
+    if "L" in table:
+        try:
+            return UnknownInputObserver(model, np.asarray(table["L"], dtype=float))
+        except (TypeError, ValueError) as exc:
+            raise SpecError(str(exc), "controller.L") from exc
+    raw = table.get("poles")
+    if not isinstance(raw, list):
+        raise SpecError(
+            "uido needs poles (n_plant + n values, eq. 4.14) or the gain L", "controller.poles"
+        )
+    try:
+        poles = [complex(str(p).replace(" ", "").replace("i", "j")) for p in raw]
+        return UnknownInputObserver.from_design(uido(model, poles))
+    except ValueError as exc:
+        raise SpecError(str(exc), "controller.poles") from exc
+
+
+def _estimator(problem: Problem, table: Mapping[str, Any]) -> DisturbanceEstimator:
+    injection = problem.injection
+    if injection is None:
+        try:
+            injection = problem.plant.output_injection(np.zeros(problem.plant.order))
+        except ValueError as exc:
+            raise SpecError(
+                f"{exc} Give [plant.injection] F with A − FC stable (eq. 3.81)", "plant.injection"
+            ) from exc
+    obs = table.get("observer_L")
+    try:
+        return DisturbanceEstimator(
+            injection,
+            problem.basis,
+            _num(table, "gamma"),
+            observer_L=None if obs is None else np.asarray(obs, dtype=float),
+        )
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, SpecError):
+            raise
+        raise SpecError(str(exc), "controller") from exc

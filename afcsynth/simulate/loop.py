@@ -103,8 +103,9 @@ class Loop:
     plant : Plant or StabilizedPlant
         The NOMINAL plant (A, B, C, D) with its disturbance path (G, J). A
         :class:`StabilizedPlant` is replaced by its stable loop (3.47) whose input is v
-        of eq. (3.43), so the simulated "u" is then v, not the plant input v − Kx̂; an
-        ``x0`` of the open-loop order is extended with x̃(0) = x(0) (x̂(0) = 0).
+        of eq. (3.43) (the block's output, reported as ``v``; the reported ``u`` is the
+        plant input v − Kx̂) and kept as :attr:`stabilization`; an ``x0`` of the
+        open-loop order is extended with x̃(0) = x(0) (x̂(0) = 0).
     disturbance, reference, noise : signal, optional
         d, r and ξ (see :mod:`afcsynth.simulate.exo`).
     delta : Plant or transfer-function-like, optional
@@ -114,6 +115,9 @@ class Loop:
         (G = B, J = D), which is the form e = (P̄1 + Δ)(u + d1) of eq. (3.51).
     x0 : array_like, optional
         Initial plant state (zero by default).
+    stabilization : StabilizedPlant, optional
+        Set from ``plant`` when that is a StabilizedPlant (give it only together with
+        its stable loop ``stabilization.plant``, as :func:`dataclasses.replace` does).
     """
 
     plant: Plant
@@ -123,6 +127,7 @@ class Loop:
     delta: Plant | None
     delta_on_disturbance: bool
     x0: NDArray[np.float64]
+    stabilization: StabilizedPlant | None
 
     def __init__(
         self,
@@ -134,8 +139,15 @@ class Loop:
         delta: Any = None,
         delta_on_disturbance: bool | None = None,
         x0: ArrayLike | None = None,
+        stabilization: StabilizedPlant | None = None,
     ) -> None:
         p = plant.plant if isinstance(plant, StabilizedPlant) else plant
+        stab = plant if isinstance(plant, StabilizedPlant) else stabilization
+        if stab is not None and p.order != 2 * stab.open_loop.order:
+            raise DimensionError(
+                f"stabilization has {stab.open_loop.order} open-loop states, so the plant "
+                f"must be its stable loop of order {2 * stab.open_loop.order}, got {p.order}."
+            )
         if x0 is None:
             x = np.zeros(p.order)
         else:
@@ -153,6 +165,7 @@ class Loop:
             ("delta", d),
             ("delta_on_disturbance", on_d),
             ("x0", readonly(x)),
+            ("stabilization", stab),
         ):
             object.__setattr__(self, name, value)
 
@@ -188,6 +201,18 @@ class Loop:
             args.pop("noise"),
             **args,
         )
+
+    def plant_input(self, v: NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The plant input u from the block output v and the plant-side states z.
+
+        u = v − K x̂ with x̂ = x − x̃ (eq. 3.43) on a stabilised plant, else u = v.
+        """
+        stab = self.stabilization
+        if stab is None:
+            return v
+        n = stab.open_loop.order
+        x_hat = z[..., :n] - z[..., n : 2 * n]
+        return np.asarray(v - x_hat @ stab.K[0])
 
     def with_signals(self, **changes: Any) -> Loop:
         """A copy with some of ``disturbance``, ``reference``, ``noise`` replaced."""

@@ -22,7 +22,7 @@ from afcsynth.simulate.loop import Loop
 
 __all__ = ["SCALAR_SIGNALS", "Quadrature", "SimResult"]
 
-SCALAR_SIGNALS = ("e", "e_m", "y", "u", "r", "d", "noise", "d1", "d_hat", "d_error")
+SCALAR_SIGNALS = ("e", "e_m", "y", "u", "r", "d", "noise", "d1", "d_hat", "d_error", "v")
 """Names accepted by :meth:`SimResult.rms` and :meth:`SimResult.signal`."""
 
 
@@ -68,7 +68,10 @@ class SimResult:
     t : ndarray (K,)
         Output grid (s).
     e, y, u : ndarray (K,)
-        Error e = y − r, output y and control u.
+        Error e = y − r, output y and the plant input u.
+    v : ndarray (K,) or None
+        The block's output. On a stabilised plant (eqs. 3.43–3.50) that is the
+        feedforward v and u = v − K x̂ (eq. 3.43); otherwise v = u.
     r, d, noise : ndarray (K,)
         Reference, disturbance (as it enters the plant) and measurement noise ξ
         (zeros when absent). The controller saw e_m = e − ξ (:attr:`e_m`).
@@ -115,6 +118,7 @@ class SimResult:
     controller: Controller
     quadrature: Quadrature = field(repr=False)
     stats: Mapping[str, Any] = field(default_factory=dict)
+    v: NDArray[np.float64] | None = None
 
     @property
     def t_final(self) -> float:

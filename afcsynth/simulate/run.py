@@ -11,9 +11,11 @@ from numpy.typing import NDArray
 from afcsynth._checks import finite_scalar, readonly
 from afcsynth.controllers.base import Controller, LTIController
 from afcsynth.controllers.from_spec import controller_from_spec, dob_afc_from_gain
+from afcsynth.controllers.repetitive import DelayController
 from afcsynth.harmonics import HarmonicBasis
 from afcsynth.plant import Plant, StabilizedPlant
 from afcsynth.reparam import DisturbanceModel, reparameterize
+from afcsynth.simulate.engine_delay import propagate_delay
 from afcsynth.simulate.engine_exact import propagate_exact
 from afcsynth.simulate.engine_ode import DEFAULT_ATOL, DEFAULT_RTOL, propagate_ode
 from afcsynth.simulate.loop import EquivalentDisturbance, Loop
@@ -24,7 +26,7 @@ from afcsynth.spec import Problem
 
 __all__ = ["Engine", "choose_engine", "simulate"]
 
-Engine = Literal["auto", "exact", "ode"]
+Engine = Literal["auto", "exact", "ode", "delay"]
 
 
 def _as_loop(system: Any, overrides: dict[str, Any]) -> Loop:
@@ -69,13 +71,25 @@ def _as_controller(
 
 
 def choose_engine(loop: Loop, controller: Controller, engine: Engine = "auto") -> str:
-    """``"exact"`` when the block is LTI and every input is Fourier or piecewise-linear.
+    """``"exact"`` when the block is LTI and every input is Fourier or piecewise-linear;
+    ``"delay"`` for a block with a delay line (repetitive control, Chapter 2).
 
     Raises
     ------
     ValueError
         If ``engine="exact"`` is asked for a loop it cannot propagate, or the name is unknown.
     """
+    if isinstance(controller, DelayController):
+        if engine not in ("auto", "delay"):
+            raise ValueError(
+                f"the {controller.scheme} block has a delay line e^(-sT); only the delay "
+                "engine runs it: use engine='auto'."
+            )
+        if not loop.exo.exact_capable:
+            raise ValueError(
+                "the delay engine needs Fourier or piecewise-linear inputs (d, r, xi)."
+            )
+        return "delay"
     exact_ok = controller.is_lti and loop.exo.exact_capable
     if engine == "auto":
         return "exact" if exact_ok else "ode"
@@ -106,6 +120,7 @@ class _Signals:
     d_hat: NDArray[np.float64]
     d_error: NDArray[np.float64] | None
     theta_hat: NDArray[np.float64] | None
+    v: NDArray[np.float64]
 
     def scalars(self) -> dict[str, NDArray[np.float64]]:
         """The scalar signals that exist, by name (for the RMS quadrature)."""
@@ -136,7 +151,7 @@ def _evaluate(
         e=e,
         e_m=e_m,
         y=e + w[..., 1],
-        u=u,
+        u=loop.plant_input(u, z),
         r=w[..., 1],
         d=w[..., 0],
         noise=w[..., 2],
@@ -144,6 +159,7 @@ def _evaluate(
         d_hat=est.d_hat,
         d_error=None if d1 is None else d1 - est.d_hat,
         theta_hat=est.theta_hat,
+        v=u,
     )
 
 
@@ -187,9 +203,10 @@ def simulate(
         Needed only for a bare L_d without a Problem.
     t_final, dt : float, optional
         Horizon and output step (default: the spec's, else 100 s and 0.01 s).
-    engine : {"auto", "exact", "ode"}
+    engine : {"auto", "exact", "ode", "delay"}
         ``auto`` takes the exact engine for an LTI block with Fourier/piecewise-linear
-        inputs, otherwise the ODE engine (DOP853).
+        inputs, the delay engine for a block with a delay line (repetitive control,
+        :mod:`afcsynth.simulate.engine_delay`), otherwise the ODE engine (DOP853).
     rtol, atol : float
         Tolerances of the ODE engine (the exact engine has none).
 
@@ -238,6 +255,9 @@ def simulate(
     if chosen == "exact":
         assert isinstance(block, LTIController)
         traj = propagate_exact(loop, block, tl)
+    elif chosen == "delay":
+        assert isinstance(block, DelayController)
+        traj = propagate_delay(loop, block, tl)
     else:
         traj = propagate_ode(loop, block, tl, rtol=rtol, atol=atol)
     eq = loop.equivalent_disturbance(block.basis)
@@ -269,4 +289,5 @@ def simulate(
         controller=block,
         quadrature=quad,
         stats=dict(traj.stats),
+        v=readonly(at_t.v),
     )
