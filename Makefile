@@ -20,6 +20,8 @@ demo: $(STAMP)
 	$(BIN)/afcsynth model examples/example_4_3.toml
 	$(BIN)/afcsynth design examples/example_4_3.toml --method hinf --beta 0.5 --out $(DEMO_OUT)/design.json
 	$(BIN)/afcsynth certify $(DEMO_OUT)/design.json
+	$(BIN)/afcsynth simulate examples/example_4_3.toml --design $(DEMO_OUT)/design.json --plot $(DEMO_OUT)/error.png
+	$(BIN)/afcsynth verify examples/example_4_3.toml --design $(DEMO_OUT)/design.json --samples 1000 --figures $(DEMO_OUT)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

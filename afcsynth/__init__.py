@@ -31,6 +31,7 @@ from afcsynth.reparam import (
     reparameterize,
     reparameterize_estimator,
 )
+from afcsynth.robust import RobustnessReport, verify_robustness
 from afcsynth.signals import AngleProfile, FourierSignal, PiecewiseLinearSignal, project
 from afcsynth.simulate import SimResult, simulate
 from afcsynth.spec import Problem, load_spec
@@ -55,6 +56,7 @@ __all__ = [
     "PiecewiseLinearSignal",
     "Plant",
     "Problem",
+    "RobustnessReport",
     "SimResult",
     "SimulationError",
     "SpecError",
@@ -71,4 +73,5 @@ __all__ = [
     "reparameterize_estimator",
     "sigma_max",
     "simulate",
+    "verify_robustness",
 ]

@@ -293,6 +293,30 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_verify(args: argparse.Namespace) -> int:
+    from afcsynth.robust import verify_command
+    from afcsynth.robust.plots import plot_nyquist, plot_rms_histogram
+
+    report, code = verify_command(
+        args.spec, args.design, samples=args.samples, seed=args.seed,
+        scheduler=args.scheduler, progress=not args.json and sys.stderr.isatty(),
+    )  # fmt: skip
+    doc = report.to_dict()
+    if args.figures:
+        Path(args.figures).mkdir(parents=True, exist_ok=True)
+        plot_nyquist(report).savefig(Path(args.figures) / "nyquist.png", dpi=120)
+        plot_rms_histogram(report).savefig(Path(args.figures) / "tail_rms.png", dpi=120)
+        doc["figures"] = [str(Path(args.figures) / f) for f in ("nyquist.png", "tail_rms.png")]
+    if args.json:
+        json.dump(doc, sys.stdout, default=float)
+        sys.stdout.write("\n")
+    else:
+        print(report.summary() if hasattr(report, "summary") else json.dumps(doc, default=float))
+        if args.figures:
+            print(f"figures written to {args.figures}")
+    return code
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``afcsynth`` command."""
     parser = argparse.ArgumentParser(
@@ -333,6 +357,15 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--plot", help="save the error trace to this PNG file")
     sm.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     sm.set_defaults(func=_cmd_simulate)
+    v = sub.add_parser("verify", help="Monte Carlo and worst-case robustness check of a design")
+    v.add_argument("spec", help="a spec file (its [uncertainty] gives beta or the weight)")
+    v.add_argument("--design", required=True, help="a DESIGN.json from 'afcsynth design'")
+    v.add_argument("--samples", type=int, default=1000, help="random uncertainty samples")
+    v.add_argument("--seed", type=int, default=0)
+    v.add_argument("--scheduler", help="a Dask scheduler address, e.g. tcp://127.0.0.1:8786")
+    v.add_argument("--figures", help="write the Nyquist and tail-RMS figures to this folder")
+    v.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    v.set_defaults(func=_cmd_verify)
     c = sub.add_parser("certify", help="check a design or certificate file independently")
     c.add_argument("design", help="a DESIGN.json written by 'afcsynth design' or a certificate")
     c.add_argument("--json", action="store_true", help="print one JSON object on stdout")

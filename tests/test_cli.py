@@ -100,3 +100,15 @@ def test_simulate_json_with_a_design(tmp_path: Path, capsys: pytest.CaptureFixtu
     wrong = tmp_path / "wrong.json"
     wrong.write_text(json.dumps({"L": [1.0, 2.0]}))
     assert main(["simulate", "4.3", "--design", str(wrong)]) == 2
+
+
+def test_verify_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    robust, fragile = tmp_path / "fast.json", tmp_path / "place.json"
+    assert main(["design", "4.3", "--method", "fast", "--out", str(robust)]) == 0
+    assert main(["design", "4.3", "--method", "place", "--out", str(fragile)]) == 0
+    capsys.readouterr()
+    assert main(["verify", "4.3", "--design", str(robust), "--samples", "40", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["samples"] >= 40 and doc["converged"] == doc["samples"]
+    # the placement gain has ||K_L|| = 4.1 > 1/beta = 2: a destabilising Delta is constructed
+    assert main(["verify", "4.3", "--design", str(fragile), "--samples", "20"]) == 1

@@ -1,0 +1,230 @@
+"""The verdict on one member Δ, and the table of every member's numbers.
+
+A member is judged twice, independently:
+
+* eigenvalues — the loop of eq. (4.36) with the true plant P̄1 + Δ is internally stable
+  exactly when every eigenvalue of its closed-loop matrix has Re < 0 (then e converges:
+  1 − K_LP̄1 vanishes at the modelled harmonics, so the in-basis part of e decays);
+* time domain — the RMS of e over the last period is below its RMS over the first.
+
+Both agree → :attr:`Verdict.CONVERGED` or :attr:`Verdict.DIVERGED`; they disagree →
+:attr:`Verdict.INCONSISTENT`, whose advice says what to change.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from afcsynth._checks import readonly
+from afcsynth.robust.siso import Siso
+
+__all__ = ["SampleResult", "SampleTable", "Verdict", "classify"]
+
+
+class Verdict(StrEnum):
+    """The outcome for one Δ; :attr:`advice` says what it means."""
+
+    CONVERGED = "converged"
+    DIVERGED = "diverged"
+    INCONSISTENT = "inconsistent"
+
+    @property
+    def advice(self) -> str:
+        """What the verdict means for the user."""
+        return _ADVICE[self]
+
+
+_ADVICE = {
+    Verdict.CONVERGED: "Stable closed loop and a decaying error: the DOB-AFC copes with this Δ.",
+    Verdict.DIVERGED: (
+        "An unstable closed-loop eigenvalue and a growing error: this Δ destabilises the "
+        "loop. Lower ||K_L||inf (synthesis.hinf / hinf_fast with this beta) or shrink the set."
+    ),
+    Verdict.INCONSISTENT: (
+        "The eigenvalue test and the time-domain run disagree: the loop is close to the "
+        "stability boundary, or converges too slowly for the horizon. Increase t_final, or "
+        "inspect the sample's abscissa."
+    ),
+}
+
+
+def classify(
+    abscissa: NDArray[np.float64], rms_head: NDArray[np.float64], rms_tail: NDArray[np.float64]
+) -> list[Verdict]:
+    """The verdict of each member from its spectral abscissa and its head/tail RMS of e.
+
+    A member whose error is identically zero (no excitation) counts as decaying.
+    """
+    stable = np.asarray(abscissa) < 0.0
+    head, tail = np.asarray(rms_head), np.asarray(rms_tail)
+    decaying = (tail < head) | ((tail == 0.0) & (head == 0.0))
+    out = []
+    for st, dec in zip(stable.tolist(), decaying.tolist(), strict=True):
+        if st and dec:
+            out.append(Verdict.CONVERGED)
+        elif not st and not dec:
+            out.append(Verdict.DIVERGED)
+        else:
+            out.append(Verdict.INCONSISTENT)
+    return out
+
+
+@dataclass(frozen=True)
+class SampleResult:
+    """The numbers of one member (a row of :class:`SampleTable`).
+
+    Attributes
+    ----------
+    index : int
+    name, kind : str
+        See :class:`afcsynth.robust.sampling.DeltaSpec`.
+    order : int
+        Order of the realised Δ (including the weight's states).
+    size : float
+        Normalised size ‖Δ‖∞/β or ‖W⁻¹Δ‖∞: the set is {size < 1}.
+    delta_norm : float
+        ‖Δ‖∞.
+    abscissa : float
+        max Re λ of the closed loop (negative ⇔ converges).
+    margin : float
+        min_ω |1 + K_LΔ| on the grid, negated for an unstable loop.
+    small_gain : float
+        size·‖W K_L‖∞ ≥ ‖K_LΔ‖∞ (< 1 ⇒ stable by Corollary 4.1).
+    rms_head, rms_tail : float
+        RMS of e over the first and the last period.
+    verdict : Verdict
+    delta : Siso
+        The realised Δ.
+    """
+
+    index: int
+    name: str
+    kind: str
+    order: int
+    size: float
+    delta_norm: float
+    abscissa: float
+    margin: float
+    small_gain: float
+    rms_head: float
+    rms_tail: float
+    verdict: Verdict
+    delta: Siso
+
+    @property
+    def converged(self) -> bool:
+        """Whether the verdict is :attr:`Verdict.CONVERGED`."""
+        return self.verdict is Verdict.CONVERGED
+
+
+_FLOAT_COLUMNS = (
+    "size",
+    "delta_norm",
+    "abscissa",
+    "margin",
+    "small_gain",
+    "rms_head",
+    "rms_tail",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class SampleTable:
+    """Every member's numbers as read-only columns (row i ↔ :meth:`row`)."""
+
+    names: tuple[str, ...]
+    kinds: tuple[str, ...]
+    orders: NDArray[np.int64]
+    size: NDArray[np.float64]
+    delta_norm: NDArray[np.float64]
+    abscissa: NDArray[np.float64]
+    margin: NDArray[np.float64]
+    small_gain: NDArray[np.float64]
+    rms_head: NDArray[np.float64]
+    rms_tail: NDArray[np.float64]
+    verdicts: tuple[Verdict, ...]
+    deltas: tuple[Siso, ...]
+
+    def __post_init__(self) -> None:
+        n = len(self.names)
+        for name in ("kinds", "verdicts", "deltas", "orders", *_FLOAT_COLUMNS):
+            if len(getattr(self, name)) != n:
+                raise ValueError(f"column {name} has {len(getattr(self, name))} rows, not {n}.")
+
+    @classmethod
+    def build(cls, **columns: Any) -> SampleTable:
+        """A table from sequences (copied into read-only arrays)."""
+        floats = {k: readonly(np.asarray(columns[k], dtype=float)) for k in _FLOAT_COLUMNS}
+        return cls(
+            names=tuple(columns["names"]),
+            kinds=tuple(columns["kinds"]),
+            orders=readonly(np.asarray(columns["orders"], dtype=np.int64), np.int64),
+            verdicts=tuple(Verdict(v) for v in columns["verdicts"]),
+            deltas=tuple(columns["deltas"]),
+            **floats,
+        )
+
+    @classmethod
+    def concatenate(cls, parts: Sequence[SampleTable]) -> SampleTable:
+        """The rows of ``parts`` one after the other."""
+        if not parts:
+            empty: dict[str, Any] = {k: () for k in ("names", "kinds", "orders", "verdicts")}
+            return cls.build(deltas=(), **empty, **{k: () for k in _FLOAT_COLUMNS})
+        cols: dict[str, Any] = {}
+        for key in ("names", "kinds", "verdicts", "deltas"):
+            cols[key] = tuple(x for p in parts for x in getattr(p, key))
+        for key in ("orders", *_FLOAT_COLUMNS):
+            cols[key] = np.concatenate([getattr(p, key) for p in parts])
+        return cls.build(**cols)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def row(self, i: int) -> SampleResult:
+        """Member i as a :class:`SampleResult`."""
+        return SampleResult(
+            index=i,
+            name=self.names[i],
+            kind=self.kinds[i],
+            order=int(self.orders[i]),
+            size=float(self.size[i]),
+            delta_norm=float(self.delta_norm[i]),
+            abscissa=float(self.abscissa[i]),
+            margin=float(self.margin[i]),
+            small_gain=float(self.small_gain[i]),
+            rms_head=float(self.rms_head[i]),
+            rms_tail=float(self.rms_tail[i]),
+            verdict=self.verdicts[i],
+            delta=self.deltas[i],
+        )
+
+    def __iter__(self) -> Iterator[SampleResult]:
+        return (self.row(i) for i in range(len(self)))
+
+    def count(self, verdict: Verdict) -> int:
+        """Number of members with ``verdict``."""
+        return sum(v is verdict for v in self.verdicts)
+
+    def select(self, kind: str) -> list[SampleResult]:
+        """The members of one kind (``random``, ``aligned``, …)."""
+        return [self.row(i) for i, k in enumerate(self.kinds) if k == kind]
+
+    def worst(self, count: int = 1) -> list[int]:
+        """Indices of the ``count`` worst members: unstable ones first (largest abscissa),
+        then the stable ones with the smallest Nyquist margin."""
+        stable = self.abscissa < 0.0
+        order = np.lexsort((np.where(stable, self.margin, -self.abscissa), stable))
+        return [int(i) for i in order[:count]]
+
+    def ratio(self) -> NDArray[np.float64]:
+        """rms_tail / rms_head (0 when both vanish)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.where(self.rms_head > 0, self.rms_tail / self.rms_head, 0.0)
+        r[(self.rms_head == 0) & (self.rms_tail > 0)] = np.inf
+        return np.asarray(r)
