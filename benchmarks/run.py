@@ -125,8 +125,12 @@ def render(quick: bool = False) -> str:
         "more accurate. Both python-control routines interpolate the input linearly between "
         "samples, which limits them to about 2.5e−5 here whatever the tolerance; the exact "
         "engine generates the sinusoids with an exosystem. `forced_response` is "
-        f"{1 / sim['ratio_forced']:.1f}× {'faster' if sim['ratio_forced'] > 1 else 'slower'} "
-        "than the exact engine at that accuracy.",
+        + (
+            f"{1 / sim['ratio_forced']:.1f}× faster"
+            if sim["ratio_forced"] < 1
+            else f"{sim['ratio_forced']:.1f}× slower"
+        )
+        + " than the exact engine, at its much lower accuracy.",
         "",
         "## Not yet measured",
         "",
