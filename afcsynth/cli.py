@@ -317,6 +317,20 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     return code
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from afcsynth import reproduce
+
+    argv = (
+        list(args.examples)
+        + (["--quick"] if args.quick else [])
+        + (["--no-doc"] if args.no_doc else [])
+    )
+    try:
+        return reproduce.main(argv)
+    except FileNotFoundError as exc:
+        raise SpecError(f"{exc}", "reproduce") from exc
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``afcsynth`` command."""
     parser = argparse.ArgumentParser(
@@ -370,6 +384,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("design", help="a DESIGN.json written by 'afcsynth design' or a certificate")
     c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     c.set_defaults(func=_cmd_certify)
+    rp = sub.add_parser("reproduce", help="run the thesis examples against its printed numbers")
+    rp.add_argument("examples", nargs="*", help="e.g. 3.1 4.3 table3.1 (default: all)")
+    rp.add_argument("--quick", action="store_true", help="skip the slow evidence runs")
+    rp.add_argument("--no-doc", action="store_true", help="do not rewrite docs/reproduction.md")
+    rp.set_defaults(func=_cmd_reproduce)
     e = sub.add_parser("examples", help="list the built-in thesis examples")
     e.set_defaults(func=_cmd_examples)
     return parser
