@@ -59,7 +59,9 @@ def render() -> str:
                 continue
             if title != "afcsynth" and getattr(afcsynth, name, None) is obj:
                 continue  # listed under the top-level package
-            kind = "class" if inspect.isclass(obj) else ("function" if callable(obj) else "constant")
+            kind = (
+                "class" if inspect.isclass(obj) else ("function" if callable(obj) else "constant")
+            )
             head = _signature(name, obj) if kind != "constant" else name
             lines.append(f"- **`{head}`** ({kind}) — {_summary(obj) or '(no docstring)'}")
         lines.append("")
