@@ -274,6 +274,28 @@ class Certificate:
         )
 
     @classmethod
+    def for_model(
+        cls,
+        model: DisturbanceModel,
+        L: NDArray[np.float64],
+        *,
+        gamma: float,
+        alpha: float,
+        formulation: Formulation,
+        P: NDArray[np.float64],
+        weight: tuple[NDArray[np.float64], ...] | None = None,
+        method: str = "",
+    ) -> Certificate:
+        """A certificate carrying ``model``'s plant data and basis (what a designer writes)."""
+        plant, basis = model.plant, model.basis
+        return cls(
+            A=plant.A, B=plant.B, C=plant.C, D=plant.D,
+            period=basis.period, harmonics=basis.harmonics, dc=basis.dc,
+            L=readonly(L), gamma=float(gamma), alpha=float(alpha), formulation=formulation,
+            P=readonly(P), weight=weight, method=method,
+        )  # fmt: skip
+
+    @classmethod
     def from_json(cls, text: str) -> tuple[Certificate, str | None]:
         """Parse JSON text; returns the certificate and the hash stored in the file.
 
@@ -1277,20 +1299,13 @@ def _certify(
     pv = np.asarray(p.value, dtype=float) / omega_s
     pv = (pv + pv.T) / 2.0
     g_out = g_fixed if g_fixed is not None else float(g_var.value) * (1.0 + GAMMA_BACKOFF)
-    plant = model.plant
-    cert = Certificate(
-        A=plant.A,
-        B=plant.B,
-        C=plant.C,
-        D=plant.D,
-        period=model.basis.period,
-        harmonics=model.basis.harmonics,
-        dc=model.basis.dc,
-        L=readonly(ll),
-        gamma=float(g_out),
+    cert = Certificate.for_model(
+        model,
+        ll,
+        gamma=g_out,
         alpha=a,
         formulation=formulation,
-        P=readonly(pv),
+        P=pv,
         weight=w_tuple,
         method="certify_gain",
     ).seal()

@@ -287,25 +287,12 @@ def hinf_fast(
             "harmonic spacing ω_1 for this many harmonics: lower the decay rate.",
             Status.ILL_CONDITIONED.value,
         )
-    gain = g * np.linalg.solve(p, model.C_d.T)
+    gain = np.asarray(g * np.linalg.solve(p, model.C_d.T), dtype=float)
     eig_p = np.linalg.eigvalsh(p)
     cond = float(eig_p[-1] / eig_p[0])
     status = Status.CLOSED_FORM
-    plant = model.plant
-    cert = Certificate(
-        A=plant.A,
-        B=plant.B,
-        C=plant.C,
-        D=plant.D,
-        period=model.basis.period,
-        harmonics=model.basis.harmonics,
-        dc=model.basis.dc,
-        L=readonly(gain),
-        gamma=float(g),
-        alpha=float(alpha),
-        formulation="shifted",
-        P=readonly(p),
-        method="hinf_fast",
+    cert = Certificate.for_model(
+        model, gain, gamma=g, alpha=alpha, formulation="shifted", P=p, method="hinf_fast"
     )
     diag = Diagnostics(
         status=status,

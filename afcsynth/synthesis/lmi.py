@@ -397,29 +397,16 @@ def hinf(
         alpha = lo
     gamma_inf = inf_sol.gamma
     design_gamma = goal if goal is not None else gamma_inf * (1.0 + bo)
-    plant = model.plant
     notes: list[str] = []
     for attempt in range(_MAX_RECOVERIES + 1):
         sol = run(alpha, design_gamma)
         if sol.status is not Status.OPTIMAL or sol.L is None or sol.P is None:
             _raise_status(sol)
         assert sol.L is not None and sol.P is not None
-        cert = Certificate(
-            A=plant.A,
-            B=plant.B,
-            C=plant.C,
-            D=plant.D,
-            period=model.basis.period,
-            harmonics=model.basis.harmonics,
-            dc=model.basis.dc,
-            L=readonly(sol.L),
-            gamma=float(design_gamma),
-            alpha=float(alpha),
-            formulation=form,
-            P=readonly(sol.P),
-            weight=w,
-            method="hinf",
-        )
+        cert = Certificate.for_model(
+            model, sol.L, gamma=design_gamma, alpha=alpha, formulation=form, P=sol.P,
+            weight=w, method="hinf",
+        )  # fmt: skip
         report = verify_certificate(cert)
         if report.valid:
             break
