@@ -271,3 +271,22 @@ def test_refine_never_returns_worse_than_its_start() -> None:
         syn.refine(_model(11), 0.1)
     with pytest.raises(afc.InfeasibleBoundError, match="interpolation bound"):
         syn.refine(m, 0.7)
+
+
+def test_failed_sdp_falls_back_to_the_closed_form_of_the_same_lmi() -> None:
+    """Case 7 of the reliability campaign: |P1(jω_k)| spans 8e6, Clarabel fails."""
+    from reliability.generators import random_problem
+
+    rng = np.random.default_rng(20261213)
+    for _ in range(8):
+        plant, basis = random_problem(rng)
+        ratio = float(rng.uniform(1.1, 3.0))
+    m = afc.reparameterize(plant, basis)
+    beta = 1.0 / (ratio * m.interpolation_bound)
+    with pytest.raises(afc.SynthesisError):
+        syn.hinf(m, beta=beta, formulation="unshifted")  # no closed form to fall back on
+    d = syn.hinf(m, beta=beta)
+    assert d.method == "hinf" and d.parameters["fallback"] == "hinf_fast"
+    assert "SDP failed" in d.diagnostics.message
+    assert d.certified
+    assert afc.hinf_norm(d.K_L)[0] < 1.0 / beta

@@ -327,7 +327,51 @@ def hinf(
     SynthesisError
         If the solver fails or returns an inaccurate or ill-conditioned point; ``status``
         says which (``optimal_inaccurate``, ``solver_error``, ``ill_conditioned``, …).
+        For the shifted formulation without a weight, a failed SDP is first recovered by
+        the closed form of the same LMI (:func:`afcsynth.synthesis.hinf_fast`, decay > 0
+        or a bound needed), which the diagnostics then say.
     """
+    try:
+        return _hinf_sdp(
+            model, beta, decay, weight, formulation=formulation, backoff=backoff,
+            decay_tol=decay_tol,
+        )  # fmt: skip
+    except SynthesisError as exc:
+        recoverable = exc.status in (Status.SOLVER_ERROR.value, Status.OPTIMAL_INACCURATE.value)
+        if not (recoverable and formulation == "shifted" and weight is None):
+            raise
+        if beta is None and not decay:
+            raise
+        from afcsynth.synthesis.fast import hinf_fast
+
+        fast = hinf_fast(model, decay=decay or None, beta=beta, backoff=backoff)
+        failure = exc
+    d = fast.diagnostics
+    diag = Diagnostics(
+        status=d.status,
+        solver=f"closed form (Clarabel failed: {failure.status})",
+        solve_time=d.solve_time,
+        strictness=d.strictness,
+        message=f"the SDP failed ({failure.status}); same shifted LMI solved in closed form: "
+        + d.message,
+        extra={**dict(d.extra), "sdp_failure": str(failure)},
+    )
+    params = {"beta": beta, "decay": decay, "weight": None, "formulation": "shifted",
+              "backoff": backoff, "fallback": "hinf_fast"}  # fmt: skip
+    return GainDesign(model, fast.L, "hinf", params, diag, fast.certificate)
+
+
+def _hinf_sdp(
+    model: DisturbanceModel,
+    beta: float | None = None,
+    decay: float | None = None,
+    weight: Any = None,
+    *,
+    formulation: Formulation = "shifted",
+    backoff: float = DEFAULT_BACKOFF,
+    decay_tol: float = 1e-4,
+) -> GainDesign:
+    """The SDP route of :func:`hinf` (same arguments)."""
     if formulation not in ("shifted", "unshifted"):
         raise DimensionError(f"formulation must be 'shifted' or 'unshifted', got {formulation!r}.")
     if weight is not None and beta is not None:
