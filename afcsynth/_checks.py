@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from afcsynth.errors import DimensionError, NonFiniteError
 
-__all__ = ["as_matrix", "as_vector", "finite_scalar", "readonly"]
+__all__ = ["as_matrix", "as_vector", "finite_scalar", "positive", "readonly"]
 
 
 def readonly(array: ArrayLike, dtype: Any = float) -> NDArray[Any]:
@@ -77,4 +77,13 @@ def finite_scalar(name: str, value: Any) -> float:
         raise DimensionError(f"{name} must be a real number, got {value!r}.") from exc
     if not np.isfinite(out):
         raise NonFiniteError(f"{name} must be finite, got {value!r}.")
+    return out
+
+
+def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    """A finite number > 0 (≥ 0 with ``allow_zero``), or an error naming it."""
+    out = finite_scalar(name, value)
+    if out < 0 or (out == 0 and not allow_zero):
+        bound = "≥ 0" if allow_zero else "> 0"
+        raise DimensionError(f"{name} must be {bound}, got {value!r}.")
     return out

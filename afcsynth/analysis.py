@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 
-from afcsynth._checks import as_matrix, finite_scalar, readonly
+from afcsynth._checks import as_matrix, positive, readonly
 from afcsynth.errors import DimensionError, ImproperSystemError, NonFiniteError, UnstablePlantError
 from afcsynth.norms import hinf_norm
 from afcsynth.plant import Plant
@@ -62,13 +62,6 @@ TransferLike = Any
 # ---------------------------------------------------------------------- small helpers
 def _gain(model: DisturbanceModel, L: ArrayLike) -> NDArray[np.float64]:
     return as_matrix("L", L, (model.size, 1))
-
-
-def _positive(name: str, value: Any) -> float:
-    out = finite_scalar(name, value)
-    if out <= 0.0:
-        raise DimensionError(f"{name} must be > 0, got {value!r}.")
-    return out
 
 
 def _realise(name: str, system: TransferLike) -> Plant:
@@ -155,7 +148,7 @@ def _harmonic_sum(
 def _gamma_parts(
     model: DisturbanceModel, gamma: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    g = _positive("gamma", gamma)
+    g = positive("gamma", gamma)
     p = model.p1
     off = int(model.basis.dc)
     dc = g * float(p[0].real) if model.basis.dc else 0.0
@@ -455,7 +448,7 @@ def _small_gain(
             "robust-stability test."
         )
     if beta is not None:
-        b = _positive("beta", beta)
+        b = positive("beta", beta)
         value, peak = hinf_norm(k)
         required = 1.0 / b
         return RobustStabilityReport(
@@ -695,7 +688,7 @@ def fastest_gradient_gamma(
     -------
     GammaOptimum
     """
-    lo, hi = (_positive("bounds[0]", bounds[0]), _positive("bounds[1]", bounds[1]))
+    lo, hi = (positive("bounds[0]", bounds[0]), positive("bounds[1]", bounds[1]))
     if not lo < hi:
         raise DimensionError(f"bounds must satisfy 0 < lo < hi, got {bounds!r}.")
     if grid < 3:

@@ -28,10 +28,9 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from afcsynth._checks import as_matrix, readonly
+from afcsynth._checks import as_matrix, positive, readonly
 from afcsynth.controllers.base import BlockMatrices, Estimates, LTIController, Window
 from afcsynth.controllers.dob_afc import theta_from_observer
-from afcsynth.controllers.gradient import positive_gain
 from afcsynth.harmonics import HarmonicBasis
 from afcsynth.plant import OutputInjection
 from afcsynth.reparam import EstimatorModel, harmonic_row, reparameterize_estimator
@@ -92,7 +91,7 @@ class DisturbanceEstimator(LTIController):
                     "robust observer (3.90) needs every eigenvalue with Re < 0."
                 )
         object.__setattr__(self, "model", reparameterize_estimator(injection, basis))
-        object.__setattr__(self, "gamma", positive_gain("gamma", gamma))
+        object.__setattr__(self, "gamma", positive("gamma", gamma))
         object.__setattr__(self, "observer_L", ll)
         object.__setattr__(self, "freeze", ())
 

@@ -17,7 +17,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from afcsynth._checks import as_vector, finite_scalar, readonly
+from afcsynth._checks import as_vector, positive, readonly
 from afcsynth.controllers.base import (
     Controller,
     Estimates,
@@ -31,15 +31,7 @@ from afcsynth.controllers.regressor import Regressor
 from afcsynth.harmonics import HarmonicBasis
 from afcsynth.reparam import DisturbanceModel
 
-__all__ = ["GradientAfc", "positive_gain"]
-
-
-def positive_gain(name: str, value: float) -> float:
-    """A finite adaptation gain > 0, or a ValueError naming it."""
-    g = finite_scalar(name, value)
-    if g <= 0.0:
-        raise ValueError(f"{name} = {value!r}: the adaptation gain must be > 0.")
-    return g
+__all__ = ["GradientAfc"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,7 +74,7 @@ class GradientAfc(Controller):
     ) -> None:
         n = model.size
         object.__setattr__(self, "model", model)
-        object.__setattr__(self, "gamma", positive_gain("gamma", gamma))
+        object.__setattr__(self, "gamma", positive("gamma", gamma))
         th = np.zeros(n) if theta0 is None else as_vector("theta0", theta0, n)
         object.__setattr__(self, "theta0", readonly(th))
         object.__setattr__(self, "freeze", normalize_windows(freeze))

@@ -19,7 +19,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from afcsynth._checks import as_matrix, as_vector, finite_scalar, readonly
+from afcsynth._checks import as_matrix, as_vector, finite_scalar, positive, readonly
 from afcsynth.controllers.base import (
     Controller,
     Estimates,
@@ -27,7 +27,6 @@ from afcsynth.controllers.base import (
     Window,
     normalize_windows,
 )
-from afcsynth.controllers.gradient import positive_gain
 from afcsynth.controllers.nominal import NominalCopy, RegressorForm, check_regressor_form
 from afcsynth.controllers.regressor import Regressor
 from afcsynth.errors import DimensionError
@@ -99,7 +98,7 @@ class LeastSquaresAfc(Controller):
         if float(np.linalg.eigvalsh(om).min()) <= 0.0:
             raise DimensionError("omega0 must be positive definite: Ω(0) ≻ 0 (eq. 3.42).")
         object.__setattr__(self, "model", model)
-        object.__setattr__(self, "gamma", positive_gain("gamma", gamma))
+        object.__setattr__(self, "gamma", positive("gamma", gamma))
         object.__setattr__(self, "forgetting", eta)
         object.__setattr__(self, "omega0", readonly(om))
         object.__setattr__(self, "angle", angle)

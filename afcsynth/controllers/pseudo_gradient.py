@@ -17,7 +17,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from afcsynth._checks import as_vector, readonly
+from afcsynth._checks import as_vector, positive, readonly
 from afcsynth.controllers.base import (
     Controller,
     Estimates,
@@ -25,7 +25,6 @@ from afcsynth.controllers.base import (
     Window,
     normalize_windows,
 )
-from afcsynth.controllers.gradient import positive_gain
 from afcsynth.controllers.regressor import Regressor
 from afcsynth.harmonics import HarmonicBasis
 from afcsynth.reparam import DisturbanceModel
@@ -70,7 +69,7 @@ class PseudoGradientAfc(Controller):
         freeze: FreezeSpec = None,
     ) -> None:
         object.__setattr__(self, "_basis", basis)
-        object.__setattr__(self, "gamma", positive_gain("gamma", gamma))
+        object.__setattr__(self, "gamma", positive("gamma", gamma))
         ph = None if phases is None else Regressor(basis).check_phases(phases)
         object.__setattr__(self, "phases", ph)
         th = np.zeros(basis.size) if theta0 is None else as_vector("theta0", theta0, basis.size)

@@ -8,19 +8,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from afcsynth._checks import finite_scalar
 from afcsynth.errors import DimensionError, NonFiniteError
 
-__all__ = ["as_poles", "positive"]
-
-
-def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
-    """A finite number > 0 (≥ 0 with ``allow_zero``), or an error naming it."""
-    out = finite_scalar(name, value)
-    if out < 0 or (out == 0 and not allow_zero):
-        bound = "≥ 0" if allow_zero else "> 0"
-        raise DimensionError(f"{name} must be {bound}, got {value!r}.")
-    return out
+__all__ = ["as_poles"]
 
 
 def as_poles(

@@ -12,10 +12,10 @@ from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 from scipy.signal import place_poles
 
-from afcsynth._checks import readonly
+from afcsynth._checks import positive, readonly
 from afcsynth.errors import DimensionError, SynthesisError
 from afcsynth.reparam import DisturbanceModel
-from afcsynth.synthesis._common import as_poles, positive
+from afcsynth.synthesis._common import as_poles
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
 __all__ = ["PLACE_RTOL", "AugmentedObserverDesign", "default_poles", "place", "uido"]

@@ -31,11 +31,10 @@ from numpy.typing import NDArray
 from scipy.linalg import cholesky, solve_triangular
 from scipy.optimize import brentq
 
-from afcsynth._checks import readonly
+from afcsynth._checks import positive, readonly
 from afcsynth.certificate import Certificate
 from afcsynth.errors import InfeasibleBoundError, SynthesisError
 from afcsynth.reparam import DisturbanceModel
-from afcsynth.synthesis._common import positive
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 from afcsynth.synthesis.lmi import DEFAULT_BACKOFF
 

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from afcsynth._checks import readonly
+from afcsynth._checks import positive, readonly
 from afcsynth.errors import SynthesisError
 from afcsynth.reparam import DisturbanceModel
-from afcsynth.synthesis._common import positive
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
 __all__ = ["best_gradient_gamma", "gradient"]

@@ -9,10 +9,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import solve_continuous_are
 
-from afcsynth._checks import readonly
+from afcsynth._checks import positive, readonly
 from afcsynth.errors import DimensionError, SynthesisError
 from afcsynth.reparam import DisturbanceModel
-from afcsynth.synthesis._common import positive
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
 __all__ = ["kalman", "process_covariance"]

@@ -40,11 +40,10 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
-from afcsynth._checks import readonly
+from afcsynth._checks import positive, readonly
 from afcsynth.certificate import Certificate, verify_certificate
 from afcsynth.errors import DimensionError, InfeasibleBoundError, SynthesisError, UnstablePlantError
 from afcsynth.reparam import DisturbanceModel
-from afcsynth.synthesis._common import positive
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
 __all__ = ["SOLVER_TOL", "STRICTNESS", "hinf", "lmi_infimum", "weight_state_space"]

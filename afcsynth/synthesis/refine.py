@@ -32,11 +32,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import solve_continuous_lyapunov
 
-from afcsynth._checks import readonly
+from afcsynth._checks import positive, readonly
 from afcsynth.errors import DimensionError, InfeasibleBoundError
 from afcsynth.norms import hinf_norm
 from afcsynth.reparam import DisturbanceModel
-from afcsynth.synthesis._common import positive
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 from afcsynth.synthesis.lmi import DEFAULT_BACKOFF
 
