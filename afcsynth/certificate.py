@@ -110,11 +110,10 @@ from afcsynth.errors import (
     InfeasibleBoundError,
     SpecError,
     SynthesisError,
-    UnstablePlantError,
 )
 from afcsynth.harmonics import HarmonicBasis
 from afcsynth.norms import hinf_norm, sigma_max
-from afcsynth.plant import Plant
+from afcsynth.plant import Plant, weight_matrices
 from afcsynth.reparam import DisturbanceModel, reparameterize
 
 __all__ = [
@@ -1101,21 +1100,6 @@ P_BOUND = 1e6
 """Upper bound on P' (normalised problem) when the margin is maximised at a fixed γ."""
 
 
-def _weight_matrices(weight: Any) -> tuple[NDArray[np.float64], ...]:
-    w = Plant.from_tf(weight)
-    if not w.is_stable():
-        raise UnstablePlantError(
-            "the weight W must be stable (poles with Re < 0) for ‖W K_L‖∞ to be finite; "
-            f"its poles are {np.array2string(w.poles(), precision=4)}."
-        )
-    return (
-        readonly(w.A),
-        readonly(w.B),
-        readonly(w.C),
-        readonly(np.array([[w.D]])),
-    )
-
-
 def certify_gain(
     model: DisturbanceModel,
     L: ArrayLike,
@@ -1222,7 +1206,7 @@ def _certify(
         )
     fd = model.F_d
     if formulation == "weighted":
-        aw, bw, cw, dw = _weight_matrices(weight)
+        aw, bw, cw, dw = weight_matrices(weight)
         nw = aw.shape[0]
         a_cl = np.block([[a_l, np.zeros((n, nw))], [bw @ fd, aw]])
         b_cl = np.vstack([ll, np.zeros((nw, 1))])

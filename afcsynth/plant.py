@@ -23,7 +23,7 @@ from scipy.signal import place_poles
 from afcsynth._checks import as_matrix, as_vector, finite_scalar, readonly
 from afcsynth.errors import DimensionError, ImproperSystemError, UnstablePlantError
 
-__all__ = ["OutputInjection", "Plant", "StabilizedPlant"]
+__all__ = ["OutputInjection", "Plant", "StabilizedPlant", "weight_matrices"]
 
 TransferLike = Any
 """A ``control.TransferFunction``, a SISO ``control.StateSpace`` or a ``(num, den)`` pair."""
@@ -497,3 +497,22 @@ class OutputInjection:
         """W3(s) = C(sI − A + FC)⁻¹F (eq. 3.82)."""
         p = self.plant
         return control.ss(p.A, self.F, p.C, [[0.0]])
+
+
+def weight_matrices(weight: TransferLike) -> tuple[NDArray[np.float64], ...]:
+    """(A_w, B_w, C_w, D_w) of a stable SISO frequency weight |Δ(jω)| ≤ |W(jω)|.
+
+    Accepts what :meth:`Plant.from_tf` accepts; D_w is returned as a 1×1 matrix.
+
+    Raises
+    ------
+    UnstablePlantError
+        If W has a pole with Re ≥ 0 (‖W K_L‖∞ would not be finite).
+    """
+    w = Plant.from_tf(weight)
+    if not w.is_stable():
+        raise UnstablePlantError(
+            "the weight W must be stable (poles with Re < 0) for ‖W K_L‖∞ to be finite; "
+            f"its poles are {np.array2string(w.poles(), precision=4)}."
+        )
+    return w.A, w.B, w.C, readonly(np.array([[w.D]]))

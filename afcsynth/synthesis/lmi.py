@@ -35,18 +35,18 @@ import time
 from dataclasses import dataclass
 from typing import Any, Literal
 
-import control
 import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
 from afcsynth._checks import positive, readonly
 from afcsynth.certificate import Certificate, verify_certificate
-from afcsynth.errors import DimensionError, InfeasibleBoundError, SynthesisError, UnstablePlantError
+from afcsynth.errors import DimensionError, InfeasibleBoundError, SynthesisError
+from afcsynth.plant import weight_matrices
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
-__all__ = ["SOLVER_TOL", "STRICTNESS", "hinf", "lmi_infimum", "weight_state_space"]
+__all__ = ["SOLVER_TOL", "STRICTNESS", "hinf", "lmi_infimum"]
 
 SOLVER_TOL = 1e-8
 """Clarabel's primal/dual feasibility and gap tolerances used here."""
@@ -71,29 +71,6 @@ _STATUS = {
     cp.UNBOUNDED: Status.SOLVER_ERROR,
     cp.UNBOUNDED_INACCURATE: Status.SOLVER_ERROR,
 }
-
-
-def weight_state_space(weight: Any) -> tuple[NDArray[np.float64], ...]:
-    """(A_w, B_w, C_w, D_w) of a stable SISO weight given as control object or (num, den)."""
-    if isinstance(weight, control.StateSpace | control.TransferFunction):
-        sys = control.ss(weight)
-    else:
-        try:
-            num, den = weight
-            sys = control.ss(control.tf(np.atleast_1d(num), np.atleast_1d(den)))
-        except (TypeError, ValueError) as exc:
-            raise DimensionError(
-                f"weight must be a control system or a (num, den) pair, got {weight!r}."
-            ) from exc
-    if sys.ninputs != 1 or sys.noutputs != 1:
-        raise DimensionError("weight must be SISO.")
-    a = np.atleast_2d(np.asarray(sys.A, dtype=float))
-    if a.size and np.max(np.linalg.eigvals(a).real) >= 0:
-        raise UnstablePlantError(
-            "the weight W must be stable (its poles need Re < 0) for ‖W K_L‖∞ to be finite."
-        )
-    mats = (a, np.asarray(sys.B, float), np.asarray(sys.C, float), np.asarray(sys.D, float))
-    return tuple(readonly(m) for m in mats)
 
 
 @dataclass(frozen=True)
@@ -381,7 +358,7 @@ def _hinf_sdp(
     floor = model.interpolation_bound
     target = None if beta is None else 1.0 / positive("beta", beta)
     bo = positive("backoff", backoff)
-    w = None if weight is None else weight_state_space(weight)
+    w = None if weight is None else weight_matrices(weight)
     form = "weighted" if w is not None else formulation
     if target is not None and target <= floor:
         raise _infeasible(
@@ -518,7 +495,7 @@ def lmi_infimum(
     """
     if formulation not in ("shifted", "unshifted"):
         raise DimensionError(f"formulation must be 'shifted' or 'unshifted', got {formulation!r}.")
-    w = None if weight is None else weight_state_space(weight)
+    w = None if weight is None else weight_matrices(weight)
     form = "weighted" if w is not None else formulation
     alpha = positive("decay", decay, allow_zero=True)
     sol = _solve(model, alpha, form, w, _scaling(model))
