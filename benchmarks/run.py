@@ -95,8 +95,7 @@ def _mc_section(mc: dict[str, Any]) -> list[str]:
             if mc["speedup"] >= 1.5
             else " The cluster falls short of the ideal 2× because its two workers share the "
             "two cores with the machine's other load, the scheduler and this process, and "
-            "every chunk's results are serialised back; repeated runs under load gave "
-            "between 0.7× and 1.8×."
+            "every chunk's results are serialised back."
         ),
         "",
     ]
