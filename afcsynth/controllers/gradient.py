@@ -26,16 +26,19 @@ from afcsynth.controllers.base import (
     normalize_windows,
 )
 from afcsynth.controllers.dob_afc import DobAfc
-from afcsynth.controllers.nominal import NominalCopy, RegressorForm, check_regressor_form
+from afcsynth.controllers.nominal import (
+    NominalRegression,
+    RegressorForm,
+    check_regressor_form,
+)
 from afcsynth.controllers.regressor import Regressor
-from afcsynth.harmonics import HarmonicBasis
 from afcsynth.reparam import DisturbanceModel
 
 __all__ = ["GradientAfc"]
 
 
 @dataclass(frozen=True, eq=False)
-class GradientAfc(Controller):
+class GradientAfc(NominalRegression, Controller):
     """The gradient AFC (3.34) with u = −φᵀθ̂ (3.38), on the nominal model (3.57).
 
     Parameters
@@ -83,18 +86,6 @@ class GradientAfc(Controller):
     @cached_property
     def _reg(self) -> Regressor:
         return Regressor(self.model.basis)
-
-    @cached_property
-    def _nom(self) -> NominalCopy:
-        return NominalCopy.of(self.model)
-
-    @property
-    def basis(self) -> HarmonicBasis:
-        return self.model.basis
-
-    @property
-    def _n_filter(self) -> int:
-        return self._nom.order * self.model.size if self.regressor == "filtered" else 0
 
     @property
     def n_states(self) -> int:

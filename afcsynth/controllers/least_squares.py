@@ -27,10 +27,13 @@ from afcsynth.controllers.base import (
     Window,
     normalize_windows,
 )
-from afcsynth.controllers.nominal import NominalCopy, RegressorForm, check_regressor_form
+from afcsynth.controllers.nominal import (
+    NominalRegression,
+    RegressorForm,
+    check_regressor_form,
+)
 from afcsynth.controllers.regressor import Regressor
 from afcsynth.errors import DimensionError
-from afcsynth.harmonics import HarmonicBasis
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.signals import AngleProfile
 
@@ -38,7 +41,7 @@ __all__ = ["LeastSquaresAfc"]
 
 
 @dataclass(frozen=True, eq=False)
-class LeastSquaresAfc(Controller):
+class LeastSquaresAfc(NominalRegression, Controller):
     """The LS AFC (3.41)–(3.42) on the nominal model.
 
     Parameters
@@ -110,18 +113,6 @@ class LeastSquaresAfc(Controller):
     @cached_property
     def _reg(self) -> Regressor:
         return Regressor(self.model.basis, self.angle)
-
-    @cached_property
-    def _nom(self) -> NominalCopy:
-        return NominalCopy.of(self.model)
-
-    @property
-    def basis(self) -> HarmonicBasis:
-        return self.model.basis
-
-    @property
-    def _n_filter(self) -> int:
-        return self._nom.order * self.model.size if self.regressor == "filtered" else 0
 
     @property
     def n_states(self) -> int:

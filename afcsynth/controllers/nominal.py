@@ -10,14 +10,22 @@ dropped), which :data:`REGRESSOR_FORMS` calls ``"filtered"``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from afcsynth.harmonics import HarmonicBasis
 from afcsynth.reparam import DisturbanceModel
 
-__all__ = ["REGRESSOR_FORMS", "NominalCopy", "RegressorForm", "check_regressor_form"]
+__all__ = [
+    "REGRESSOR_FORMS",
+    "NominalCopy",
+    "NominalRegression",
+    "RegressorForm",
+    "check_regressor_form",
+]
 
 RegressorForm = Literal["steady_state", "filtered"]
 REGRESSOR_FORMS: tuple[RegressorForm, ...] = ("steady_state", "filtered")
@@ -66,3 +74,28 @@ class NominalCopy:
     ) -> NDArray[np.float64]:
         """ψ1 = C̄ X_f + D̄ φ, the filtered regressor P̄1(s)[φ]."""
         return np.asarray(self.C @ xf + self.D * phi)
+
+
+class NominalRegression:
+    """What the adaptive laws on the regression (3.24) share: the internal copy of P̄1
+    that forms e − P̄1u, and the states of the filtered regressor when it is used.
+
+    A mixin for frozen dataclass blocks with fields ``model`` and ``regressor``.
+    """
+
+    model: DisturbanceModel
+    regressor: RegressorForm
+
+    @cached_property
+    def _nom(self) -> NominalCopy:
+        return NominalCopy.of(self.model)
+
+    @property
+    def basis(self) -> HarmonicBasis:
+        """The harmonic basis whose parameters the block estimates."""
+        return self.model.basis
+
+    @property
+    def _n_filter(self) -> int:
+        """States of P̄1 filtering each regressor entry (``regressor="filtered"``), else 0."""
+        return self._nom.order * self.model.size if self.regressor == "filtered" else 0
