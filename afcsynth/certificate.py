@@ -58,9 +58,14 @@ C_d and A_d are rebuilt by afcsynth (:func:`afcsynth.reparameterize`), then
 
    *Forming the matrix.* The matrix tested, M̂, is a floating evaluation of the exact
    M; ‖M − M̂‖₂ ≤ E, E = 2 × the largest row sum of an entrywise bound G ≥ |M − M̂|
-   (G is symmetric and non-negative, so ‖G‖₂ ≤ ‖G‖∞). G collects (a) the rounding of
-   every operation that forms M̂ — A_L = A_d − L_dC_d, the products ÂᵀP through the
-   inner-product bound γ_m|Â|ᵀ|P|, PL_d, the sums — and (b) the error of the data:
+   (G is symmetric and non-negative, so ‖G‖₂ ≤ ‖G‖∞). L_d enters only through
+   v = P L_d, computed by a compensated dot product (Dot2: as accurate as twice the
+   working precision), and the closed-loop term is formed as A_dᵀP + PA_d − C_dᵀvᵀ −
+   vC_d, never through A_L = A_d − L_dC_d: for ill-conditioned P, |P||L_d| ≫ |P L_d|,
+   and that route's rounding (~u|P||L_d||C_d|) buried the margins of wide-span problems
+   (see :mod:`afcsynth._rigorous`). G collects (a) the rounding of every operation —
+   the products A_dᵀP through the inner-product bound γ_m|A_d|ᵀ|P|, v, C_dᵀvᵀ, the
+   sums — and (b) the error of the data:
    ω_k = k·2π/T carries ≤ 4u relative error, and each computed P̄1(jω_k) is bounded a
    posteriori (one step of iterative refinement and residuals in extended precision,
    σ_min(jω_kI − A) from the SVD less 100·n·u·‖·‖, the derivative for the frequency
@@ -104,6 +109,20 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from afcsynth._checks import as_matrix, finite_scalar, readonly
+from afcsynth._rigorous import (
+    DOUBLE,
+    EXTENDED,
+    HAS_EXTENDED,
+    Arith,
+    PDProof,
+    U,
+    absf,
+    brl,
+    cd_error,
+    closed_loop_lyapunov,
+    prove_pd,
+    scaled,
+)
 from afcsynth.errors import (
     AfcsynthError,
     DimensionError,
@@ -136,11 +155,11 @@ FULL_NORM_MAX_STATES = 120
 """Above this many states the verifier runs the Hamiltonian level test at γ only, not the
 full H∞ norm computation (which needs several 2n×2n eigenvalue problems)."""
 
-_U = 2.0**-53
 _PROOF = (
     "floating-point Cholesky of the LMI shifted by a rigorous bound on the Cholesky "
     "rounding (Demmel: gamma_{m+1}/(1-gamma_{m+1}) tr) plus the error of forming it "
-    "(entrywise |A||P| inner-product bounds and a posteriori bounds on C_d, A_d), in "
+    "(entrywise |A||P| inner-product bounds, P L_d by a compensated dot product, and "
+    "a posteriori bounds on C_d, A_d), in "
     "double precision with an extended-precision (64-bit mantissa) fallback; "
     "H-infinity cross-check by Hamiltonian level sets"
 )
@@ -388,26 +407,6 @@ class CertificateReport:
         }
 
 
-@dataclass(frozen=True)
-class _Arith:
-    """A floating-point format: numpy dtype, unit roundoff u and the name in reports."""
-
-    dtype: Any
-    u: float
-    name: str
-
-
-_DOUBLE = _Arith(np.float64, _U, "double")
-_EXTENDED = _Arith(np.longdouble, float(np.finfo(np.longdouble).eps) / 2.0, "extended")
-_HAS_EXTENDED = _EXTENDED.u < _DOUBLE.u
-"""numpy's longdouble is the 64-bit-mantissa x87 format on x86-64 Linux; where it is
-plain double (e.g. some ARM builds) the extended fallback is skipped."""
-
-
-def _gam(k: int, u: float = _U) -> float:
-    return k * u / (1.0 - k * u)
-
-
 def _invalid(reason: str, start: float, *, readable: bool = True) -> CertificateReport:
     return CertificateReport(
         valid=False,
@@ -422,207 +421,6 @@ def _invalid(reason: str, start: float, *, readable: bool = True) -> Certificate
 
 
 @dataclass(frozen=True)
-class _PDProof:
-    proven: bool
-    lower: float  # rigorous lower bound on λ_min (nan if not proven)
-    shift: float  # the loss c + u·max|â_ii| + E: the margin must exceed it
-    rounding: float
-    lam_min: float  # floating-point λ_min (information)
-    arith: str
-
-
-def _cholesky_succeeds(a: NDArray[Any], arith: _Arith) -> bool:
-    """Whether the floating Cholesky factorisation of ``a`` runs to completion.
-
-    Double: LAPACK (numpy). Extended: the right-looking algorithm below, which performs
-    the operations of the textbook algorithm (each entry's inner product accumulated in
-    order), so the same rounding analysis applies with the extended unit roundoff.
-    """
-    if arith is _DOUBLE:
-        try:
-            np.linalg.cholesky(a)
-        except np.linalg.LinAlgError:
-            return False
-        return True
-    w = np.array(a, dtype=arith.dtype, copy=True)
-    m = w.shape[0]
-    for k in range(m):
-        d = w[k, k]
-        if not d > 0:
-            return False
-        col = w[k + 1 :, k] / np.sqrt(d)
-        w[k + 1 :, k + 1 :] -= np.outer(col, col)
-    return True
-
-
-def _prove_pd(a_hat: NDArray[Any], err: float, arith: _Arith = _DOUBLE) -> _PDProof:
-    """Prove λ_min(A) > 0 for every symmetric A with ‖A − Â‖₂ ≤ ``err`` (module docstring).
-
-    With c = γ_{m+1}/(1 − γ_{m+1})·tr Â, a successful Cholesky factorisation of
-    fl(Â − sI) proves λ_min(A) ≥ s − c − u·(max|â_ii| + s) − err =: lower(s). The shift s
-    is chosen from the floating λ_min(Â): 0.9·λ_min, else midway between the loss and
-    λ_min, else twice the loss, so that the proven bound is close to the true margin.
-    """
-    m = a_hat.shape[0]
-    if m == 0:
-        return _PDProof(True, math.inf, 0.0, err, math.inf, arith.name)
-    lam_min = float(np.linalg.eigvalsh(np.asarray(a_hat, dtype=float))[0])
-    diag = np.asarray(np.diag(a_hat), dtype=float)
-    g = _gam(m + 1, arith.u)
-    chol = g / (1.0 - g) * float(np.sum(np.maximum(diag, 0.0)))
-    dmax = float(np.max(np.abs(diag)))
-    base = chol + arith.u * dmax + err  # the loss at zero shift
-
-    def lower(shift: float) -> float:
-        # (1 + 1e-6) covers the rounding in evaluating the bound itself
-        return shift - (base + arith.u * shift) * (1.0 + 1e-6) - 1e-300
-
-    tried: list[float] = []
-    if lam_min > base:
-        tried = [0.9 * lam_min, 0.5 * (lam_min + base)]
-    tried.append(2.0 * base + 1e-300)
-    if np.all(diag > 0.0):
-        for shift in tried:
-            bound = lower(shift)
-            if not bound > 0.0:
-                continue
-            s = np.array(a_hat, dtype=arith.dtype, copy=True)
-            s[np.diag_indices(m)] -= arith.dtype(shift)
-            if _cholesky_succeeds(s, arith):
-                return _PDProof(True, bound, base, err, lam_min, arith.name)
-    return _PDProof(False, math.nan, base, err, lam_min, arith.name)
-
-
-def _response_error(
-    plant: Plant, w: NDArray[np.float64], p_hat: NDArray[np.complex128]
-) -> NDArray[np.float64]:
-    """Bounds e_k ≥ |P̄1(jω_k) − p̂_k| for the exact ω_k = k·2π/T and the computed p̂_k.
-
-    A posteriori, with one step of iterative refinement in extended precision:
-    x̂ ≈ (jω̂I − A)⁻¹B, the residual r = B − (jω̂I − A)x̂ evaluated in extended
-    precision with its own rounding bound, ‖x − x̂‖ ≤ ‖r‖/σ_min(jω̂I − A) (σ_min less
-    100·n·u·‖·‖ for the SVD's error), the rounding of C x̂ + D, the distance to p̂, and
-    the effect |P̄1'(ξ)|·4u·ω of the floating ω̂ (ω̂ = fl(k·fl(2·π/T)) has relative
-    error ≤ 3u), with P̄1' = −jC(jωI − A)⁻¹x bounded the same way. The total is doubled.
-    """
-    n = plant.order
-    if n == 0:
-        return np.asarray(np.abs(p_hat - plant.D), dtype=float)
-    ext = np.clongdouble
-    ue = _EXTENDED.u
-    a, b, c, d = plant.A, plant.B, plant.C, plant.D
-    # 1j·ω̂ − a_ii and −a_ij are exact in complex128, so z is exactly jω̂I − A
-    z = 1j * w[:, None, None] * np.eye(n) - a
-    bb = np.broadcast_to(b.astype(complex), (w.size, n, 1))
-    ze, be = z.astype(ext), bb.astype(ext)
-    x1 = np.linalg.solve(z, bb)
-    r1 = be - ze @ x1.astype(ext)
-    x2 = x1.astype(ext) + np.linalg.solve(z, r1.astype(complex)).astype(ext)
-    r2 = be - ze @ x2
-    absz = np.abs(z)
-    absx = np.abs(x2.astype(complex))
-    g = 2.0 * _gam(2 * n + 4, ue)
-    r_round = g * (np.abs(bb) + absz @ absx)
-    r_norm = np.linalg.norm(np.abs(r2).astype(float), axis=(1, 2)) + np.linalg.norm(
-        r_round, axis=(1, 2)
-    )
-    sv = np.linalg.svd(z, compute_uv=False)
-    smin = sv[:, -1] - 100.0 * n * _U * sv[:, 0]
-    with np.errstate(divide="ignore"):
-        inv = np.where(smin > 0.0, 1.0 / np.where(smin > 0.0, smin, 1.0), np.inf)
-    cnorm = float(np.linalg.norm(c))
-    dx = r_norm * inv  # ‖x − x̂‖
-    pe = (c.astype(ext) @ x2)[:, 0, 0] + d
-    round_cx = g * ((np.abs(c) @ absx)[:, 0, 0] + abs(d))
-    diff = np.abs(pe - p_hat.astype(ext)).astype(float) * (1.0 + 4.0 * ue)
-    # the derivative through y = (jω̂I − A)⁻¹x
-    y = np.linalg.solve(z, x2.astype(complex)).astype(ext)
-    s = x2 - ze @ y
-    s_round = g * (absx + absz @ np.abs(y.astype(complex)))
-    s_norm = np.linalg.norm(np.abs(s).astype(float), axis=(1, 2)) + np.linalg.norm(
-        s_round, axis=(1, 2)
-    )
-    deriv = (
-        np.abs((c.astype(ext) @ y)[:, 0, 0]).astype(float)
-        + g * (np.abs(c) @ np.abs(y.astype(complex)))[:, 0, 0]
-        + cnorm * (s_norm + dx) * inv
-    )
-    dw = 4.0 * _U * np.abs(w)
-    # second order: |P̄1''| ≤ 2‖C‖‖x‖/σ², over an interval of width 2·dw
-    second = dw * dw * 2.0 * cnorm * (np.linalg.norm(absx, axis=(1, 2)) + dx) * inv**2
-    freq = dw * deriv + second
-    total = cnorm * dx + round_cx + diff + freq
-    with np.errstate(invalid="ignore"):
-        out = np.where(np.isfinite(total), 2.0 * total, np.inf)
-    return np.asarray(out, dtype=float)
-
-
-def _cd_error(model: DisturbanceModel) -> NDArray[np.float64]:
-    """Entrywise bound on |C_d(exact) − C_d(computed)|, the row layout of (4.19)."""
-    e = _response_error(model.plant, np.asarray(model.basis.frequencies), np.asarray(model.p1))
-    basis = model.basis
-    row = np.empty(basis.size)
-    off = 0
-    if basis.dc:
-        row[0] = e[0]
-        off = 1
-    row[off::2] = e[off:]
-    row[off + 1 :: 2] = e[off:]
-    return row.reshape(1, -1)
-
-
-def _absf(x: NDArray[Any]) -> NDArray[np.float64]:
-    return np.asarray(np.abs(x), dtype=float)
-
-
-def _lyapunov_term(
-    a_hat: NDArray[Any], r_a: NDArray[np.float64], p: NDArray[Any], arith: _Arith
-) -> tuple[NDArray[Any], NDArray[np.float64]]:
-    """fl(ÂᵀP + PÂ) and an entrywise bound on its distance to AᵀP + PA, |A − Â| ≤ r_a."""
-    m = p.shape[0]
-    s = a_hat.T @ p
-    h = s + s.T
-    abs_p = _absf(p)
-    ap = _absf(a_hat).T @ abs_p
-    rp = r_a.T @ abs_p
-    g = _gam(m, arith.u) * (ap + ap.T) + arith.u * _absf(h) + rp + rp.T
-    return h, g
-
-
-def _brl(
-    a_hat: NDArray[Any],
-    r_a: NDArray[np.float64],
-    b: NDArray[Any],
-    c: NDArray[Any],
-    p: NDArray[Any],
-    gamma: float,
-    arith: _Arith,
-) -> tuple[NDArray[Any], NDArray[np.float64]]:
-    """The BRL matrix [[AᵀP + PA, PB, Cᵀ], [BᵀP, −γ, 0], [C, 0, −γ]] and its error bound."""
-    m = p.shape[0]
-    h, g11 = _lyapunov_term(a_hat, r_a, p, arith)
-    pb = p @ b
-    g12 = _gam(m, arith.u) * (_absf(p) @ _absf(b))
-    mat = np.zeros((m + 2, m + 2), dtype=arith.dtype)
-    err = np.zeros((m + 2, m + 2))
-    mat[:m, :m] = h
-    mat[:m, m : m + 1] = pb
-    mat[m : m + 1, :m] = pb.T
-    mat[:m, m + 1 : m + 2] = c.T
-    mat[m + 1 : m + 2, :m] = c
-    mat[m, m] = mat[m + 1, m + 1] = -gamma
-    err[:m, :m] = g11
-    err[:m, m : m + 1] = g12
-    err[m : m + 1, :m] = g12.T
-    return mat, err
-
-
-def _row_sum_bound(g: NDArray[np.float64]) -> float:
-    """2·max row sum of a symmetric non-negative bound G, an upper bound on ‖G‖₂."""
-    return 2.0 * float(np.max(np.sum(g, axis=1))) if g.size else 0.0
-
-
-@dataclass(frozen=True)
 class _Data:
     """The rebuilt, validated content of a certificate."""
 
@@ -634,32 +432,16 @@ class _Data:
     formulation: str
     weight: tuple[NDArray[np.float64], ...] | None
     e_cd: NDArray[np.float64]  # |C_d(exact) − C_d(computed)| bound, 1×n
-    r_data: NDArray[np.float64]  # |A_L(exact data) − A_L(floating data)| bound
     P_decay: NDArray[np.float64] | None
 
 
-def _scaled(
-    name: str, mat: NDArray[Any], err: NDArray[np.float64]
-) -> tuple[str, NDArray[Any], float]:
-    """Apply the congruence D·M·D with D = diag(2^k_i) ≈ |M_ii|^(−1/2), then bound the error.
-
-    A congruence by a positive diagonal matrix preserves definiteness, and scaling by
-    powers of two is exact in binary floating point, so this costs no rigour; it makes
-    the diagonal of order one, which a badly scaled plant (|P̄1| ~ 1e9, γ ~ 1e−9) needs.
-    The entrywise error bound scales the same way: |D(M − M̂)D| ≤ D·G·D.
-    """
-    diag = np.abs(np.diag(mat).astype(float))
-    k = np.where(diag > 0, -np.round(0.5 * np.log2(np.where(diag > 0, diag, 1.0))), 0.0)
-    d = np.exp2(k)
-    dm = d.astype(mat.dtype)
-    return name, mat * dm[:, None] * dm[None, :], _row_sum_bound(err * d[:, None] * d[None, :])
-
-
-def _conditions(data: _Data, arith: _Arith) -> list[tuple[str, NDArray[Any], float]]:
+def _conditions(data: _Data, arith: Arith) -> list[tuple[str, NDArray[Any], float]]:
     """The matrices to prove positive definite, formed in ``arith``, with error bounds.
 
     Returns (name, Â, E) with ‖A − Â‖₂ ≤ E for the exact A (exact data and arithmetic):
-    P, −(the BRL matrix of the formulation) and, when required, −(the decay LMI).
+    P, −(the BRL matrix of the formulation) and, when required, −(the decay LMI). Every
+    closed-loop product is formed through v = P L_d (:func:`afcsynth._rigorous.
+    closed_loop_lyapunov`), so the error does not scale with |P||L_d|.
     """
     dt, u = arith.dtype, arith.u
     model = data.model
@@ -669,39 +451,40 @@ def _conditions(data: _Data, arith: _Arith) -> list[tuple[str, NDArray[Any], flo
     fd = model.F_d.astype(dt)
     ll = data.L.astype(dt)
     p = data.P.astype(dt)
-    lc = ll @ cd
-    a_l = ad - lc
-    r_l = u * _absf(lc) + u * _absf(a_l) + data.r_data
-    eye = np.eye(n, dtype=dt)
-    out: list[tuple[str, NDArray[Any], float]] = [_scaled("P", p, np.zeros(p.shape))]
+    r_ad = 4.0 * U * np.abs(model.A_d)  # ω̂_k = fl(k·fl(2π/T)): ≤ 4u relative (module doc)
+    out: list[tuple[str, NDArray[Any], float]] = [scaled("P", p, np.zeros(p.shape))]
     if data.formulation == "weighted":
         assert data.weight is not None
         aw, bw, cw, dw = (w.astype(dt) for w in data.weight)
         nw = aw.shape[0]
-        a_hat = np.block([[a_l, np.zeros((n, nw), dtype=dt)], [bw @ fd, aw]])
-        b_cl = np.vstack([ll, np.zeros((nw, 1), dtype=dt)])
-        c_cl = np.hstack([dw @ fd, cw])
-        r_a = np.zeros((n + nw, n + nw))
-        r_a[:n, :n] = r_l
-    elif data.formulation == "shifted":
-        a_hat = a_l + dt(data.alpha) * eye
-        r_a = r_l + u * np.diag(_absf(np.diag(a_hat)))
-        b_cl, c_cl = ll, fd
+        a0 = np.block([[ad, np.zeros((n, nw), dtype=dt)], [bw @ fd, aw]])  # B_wF_d: exact
+        r0 = np.zeros((n + nw, n + nw))
+        r0[:n, :n] = r_ad
+        b0 = np.vstack([ll, np.zeros((nw, 1), dtype=dt)])
+        c0 = np.hstack([cd, np.zeros((1, nw), dtype=dt)])
+        e_c0 = np.hstack([data.e_cd, np.zeros((1, nw))])
+        c_out = np.hstack([dw @ fd, cw])  # D_w·(0 or 1): exact
     else:
-        a_hat, r_a, b_cl, c_cl = a_l, r_l, ll, fd
-    mat, err = _brl(a_hat, r_a, b_cl, c_cl, p, data.gamma, arith)
-    out.append(_scaled("LMI", -mat, err))
+        a0, r0, b0, c0, e_c0, c_out = ad, r_ad, ll, cd, data.e_cd, fd
+    h, g_h, v, g_v = closed_loop_lyapunov(a0, r0, b0, c0, e_c0, p, arith)
+    if data.formulation == "shifted" and data.alpha > 0:
+        two_ap = dt(2.0 * data.alpha) * p
+        h2 = h + two_ap
+        g_h = g_h + u * absf(two_ap) + u * absf(h2)
+        h = h2
+    mat, err = brl(h, g_h, v, g_v, c_out, data.gamma, arith)
+    out.append(scaled("LMI", -mat, err))
     if data.alpha > 0 and data.formulation in ("unshifted", "weighted"):
         if data.P_decay is None:
             pd = p[:n, :n]
         else:
             pd = data.P_decay.astype(dt)
-            out.append(_scaled("P_decay", pd, np.zeros(pd.shape)))
-        h, g = _lyapunov_term(a_l, r_l, pd, arith)
+            out.append(scaled("P_decay", pd, np.zeros(pd.shape)))
+        hd, gd, _, _ = closed_loop_lyapunov(ad, r_ad, ll, cd, data.e_cd, pd, arith)
         two_ap = dt(2.0 * data.alpha) * pd
-        dec = h + two_ap
-        g = g + u * _absf(two_ap) + u * _absf(dec)
-        out.append(_scaled("decay LMI", -dec, g))
+        dec = hd + two_ap
+        gd = gd + u * absf(two_ap) + u * absf(dec)
+        out.append(scaled("decay LMI", -dec, gd))
     return out
 
 
@@ -723,7 +506,7 @@ def _level_test(
     h = np.block([[a, (b @ b.T) / gamma], [-(c.T @ c) / gamma, -a.T]])
     lam = np.linalg.eigvals(h)
     hnorm = float(np.max(np.sum(np.abs(h), axis=0)))
-    on_axis = np.abs(lam.real) <= 1e-6 * np.abs(lam) + 1e3 * _U * hnorm
+    on_axis = np.abs(lam.real) <= 1e-6 * np.abs(lam) + 1e3 * U * hnorm
     ws = np.unique(np.abs(lam[on_axis].imag))
     test = np.concatenate([[0.0], ws, 0.5 * (ws[:-1] + ws[1:]), np.abs(poles.imag), seeds])
     sig = sigma_max((a, b, c, np.zeros((c.shape[0], b.shape[1]))), test)
@@ -765,14 +548,13 @@ def _rebuild(cert: Certificate) -> _Data:
             as_matrix("D_w", cert.weight[3], (1, 1)),
         )
     p = as_matrix("P", cert.P, (n + nw, n + nw))
-    e_cd = _cd_error(model)
-    r_data = 4.0 * _U * np.abs(model.A_d) + np.abs(ll) @ e_cd
+    e_cd = cd_error(model)
     p_decay = None
     if cert.P_decay is not None:
         if cert.formulation == "shifted":
             raise DimensionError("a shifted certificate proves its decay with P; give no P_decay")
         p_decay = as_matrix("P_decay", cert.P_decay, (n, n))
-    return _Data(model, ll, p, gamma, alpha, cert.formulation, weight, e_cd, r_data, p_decay)
+    return _Data(model, ll, p, gamma, alpha, cert.formulation, weight, e_cd, p_decay)
 
 
 def _check(cert: Certificate, full_norm: bool | None) -> tuple[list[str], dict[str, float], str]:
@@ -857,13 +639,13 @@ def _check(cert: Certificate, full_norm: bool | None) -> tuple[list[str], dict[s
         failures.append(f"P is not symmetric (max |P − Pᵀ| = {asym:.3g})")
         data = dataclasses.replace(data, P=(p + p.T) / 2.0)  # go on; it stays invalid
     extended: list[tuple[str, NDArray[Any], float]] | None = None
-    for k, (what, mat, err) in enumerate(_conditions(data, _DOUBLE)):
-        proof = _prove_pd(mat, err, _DOUBLE)
-        if not proof.proven and proof.lam_min > 0 and _HAS_EXTENDED:
+    for k, (what, mat, err) in enumerate(_conditions(data, DOUBLE)):
+        proof = prove_pd(mat, err, DOUBLE)
+        if not proof.proven and proof.lam_min > 0 and HAS_EXTENDED:
             if extended is None:
-                extended = _conditions(data, _EXTENDED)
+                extended = _conditions(data, EXTENDED)
             _, mat_e, err_e = extended[k]
-            proof = _prove_pd(mat_e, err_e, _EXTENDED)
+            proof = prove_pd(mat_e, err_e, EXTENDED)
         _record(what, proof, margins, failures)
     return failures, margins, claim
 
@@ -888,7 +670,7 @@ _MARGIN_KEYS = {
 }
 
 
-def _record(what: str, proof: _PDProof, margins: dict[str, float], failures: list[str]) -> None:
+def _record(what: str, proof: PDProof, margins: dict[str, float], failures: list[str]) -> None:
     k_lam, k_bound, k_round, k_shift, k_bits = _MARGIN_KEYS[what]
     sign = 1.0 if what in ("P", "P_decay") else -1.0
     margins[k_lam] = sign * proof.lam_min

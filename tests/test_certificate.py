@@ -16,7 +16,7 @@ import pytest
 import scipy.linalg as sl
 
 import afcsynth as afc
-from afcsynth import certificate as cm
+from afcsynth import _rigorous as rig
 from afcsynth.certificate import (
     Certificate,
     certify_gain,
@@ -396,29 +396,29 @@ def test_prove_pd_is_sound_and_tight() -> None:
     lam = np.geomspace(1e-6, 1e3, 60)
     a = (q * lam) @ q.T
     a = (a + a.T) / 2
-    proof = cm._prove_pd(a, 0.0)
+    proof = rig.prove_pd(a, 0.0)
     exact_min = float(np.linalg.eigvalsh(a)[0])
     assert proof.proven
     assert 0.5 * exact_min < proof.lower <= exact_min
     # a margin far below the rounding level cannot be proved, in either sign
     for tiny in (1e-18, -1e-18):
-        assert not cm._prove_pd(np.diag([1.0, tiny]), 0.0).proven
-    assert not cm._prove_pd(np.diag([1.0, 1e-3]), 1e-2).proven  # the formation error wins
-    assert cm._prove_pd(np.diag([1.0, 1e-3]), 1e-4).proven
+        assert not rig.prove_pd(np.diag([1.0, tiny]), 0.0).proven
+    assert not rig.prove_pd(np.diag([1.0, 1e-3]), 1e-2).proven  # the formation error wins
+    assert rig.prove_pd(np.diag([1.0, 1e-3]), 1e-4).proven
 
 
-@pytest.mark.skipif(not cm._HAS_EXTENDED, reason="numpy longdouble is plain double here")
+@pytest.mark.skipif(not rig.HAS_EXTENDED, reason="numpy longdouble is plain double here")
 def test_extended_precision_fallback() -> None:
     a = np.diag([1.0, 1.0, 1e-17])
-    assert not cm._prove_pd(a, 0.0, cm._DOUBLE).proven
-    proof = cm._prove_pd(a, 0.0, cm._EXTENDED)
+    assert not rig.prove_pd(a, 0.0, rig.DOUBLE).proven
+    proof = rig.prove_pd(a, 0.0, rig.EXTENDED)
     assert proof.proven and 0 < proof.lower <= 1e-17
 
 
 def test_cd_error_bound_is_tight_and_covers_the_error(model3: afc.DisturbanceModel) -> None:
     """The a posteriori bound on |P̄1(jω_k) − p̂_k| vs the closed-form value in extended
     precision (the factored transfer function, a different formula)."""
-    bound = cm._cd_error(model3)
+    bound = rig.cd_error(model3)
     s = 1j * np.asarray(model3.basis.frequencies, dtype=np.longdouble)
     ref = (s + 6) * (s - 4) / ((s + 2) * (s + 3) * (s + 4))
     err = np.abs(ref - model3.p1.astype(np.clongdouble)).astype(float)
