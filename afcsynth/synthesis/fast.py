@@ -32,7 +32,7 @@ from scipy.linalg import cholesky, solve_triangular
 from scipy.optimize import brentq
 
 from afcsynth._checks import positive, readonly
-from afcsynth.certificate import Certificate
+from afcsynth.certificate import Certificate, CertificateReport
 from afcsynth.errors import InfeasibleBoundError, SynthesisError
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
@@ -111,7 +111,7 @@ def shifted_infimum(model: DisturbanceModel, alpha: float) -> float:
     return shifted_gramians(model, alpha).gamma_inf
 
 
-_MAX_RECOVERIES = 6
+_MAX_RECOVERIES = 8
 _ROUNDING_SAFETY = 10.0
 
 
@@ -159,22 +159,44 @@ def _lyapunov_matrix(
     return (p + p.T) / 2, eps, needed
 
 
+def _infimum_or_inf(model: DisturbanceModel, alpha: float) -> float:
+    """γ*(α), or ∞ where X_C is singular in floating point (α far above ω_1)."""
+    try:
+        return shifted_infimum(model, alpha)
+    except SynthesisError:
+        return math.inf
+
+
 def _max_decay(model: DisturbanceModel, target: float) -> float:
-    """The largest α with γ*(α) ≤ target (γ*(α) is non-decreasing in α)."""
+    """The largest α with γ*(α) ≤ target (γ*(α) is non-decreasing in α).
+
+    Decays at which X_C is numerically singular count as infeasible: no certificate could
+    be formed there.
+    """
     lo = 1e-9 * model.basis.fundamental
-    if shifted_infimum(model, lo) >= target:
+    floor0 = shifted_infimum(model, lo)
+    if floor0 >= target:
         raise InfeasibleBoundError(
             f"no decay rate α > 0 admits a shifted-LMI gain with ‖K_L‖∞ < {target:.6g} "
-            f"(γ*(0+) = {shifted_infimum(model, lo):.6g}); the interpolation bound is "
+            f"(γ*(0+) = {floor0:.6g}); the interpolation bound is "
             f"{model.interpolation_bound:.6g}",
             requested=target,
             floor=model.interpolation_bound,
         )
     hi = model.basis.fundamental
-    while shifted_infimum(model, hi) < target:
+    while _infimum_or_inf(model, hi) < target:
         lo, hi = hi, 2 * hi
         if hi > 1e6 * model.basis.fundamental:
             return hi
+    if math.isinf(_infimum_or_inf(model, hi)):
+        # bisect on the finite side: brentq needs a continuous function
+        while hi - lo > 1e-10 * hi:
+            mid = 0.5 * (lo + hi)
+            if _infimum_or_inf(model, mid) < target:
+                lo = mid
+            else:
+                hi = mid
+        return lo
     return float(
         brentq(lambda a: shifted_infimum(model, a) - target, lo, hi, xtol=1e-12, rtol=1e-10)
     )
@@ -248,8 +270,16 @@ def hinf_fast(
     design = None if target is None else (target / (1.0 + bo) if beta is not None else target)
     notes: list[str] = []
     last_ratio = 0.0
-    for _ in range(_MAX_RECOVERIES):
-        gram = shifted_gramians(model, alpha)
+    for attempt in range(_MAX_RECOVERIES):
+        last = attempt == _MAX_RECOVERIES - 1
+        try:
+            gram = shifted_gramians(model, alpha)
+        except SynthesisError:
+            if decay is not None or design is None or last:
+                raise
+            alpha *= 0.5  # X_C is singular in floating point: the decay is too large
+            notes.append(f"decay lowered to {alpha:.6g} (X_C singular in floating point)")
+            continue
         if design is None:
             g = gram.gamma_inf * (1.0 + bo)
         elif design <= gram.gamma_inf:
@@ -263,38 +293,78 @@ def hinf_fast(
         else:
             g = design
         p, eps, needed = _lyapunov_matrix(model, gram, g)
-        if eps >= needed:
-            break
-        ratio = eps / needed
-        if notes and ratio < 2.0 * last_ratio:
-            break  # backing off does not help: the Gramians themselves are ill-conditioned
-        last_ratio = ratio
-        # The margin is below what rounding in forming the LMI can hide: back off soundly.
+        if eps < needed:
+            ratio = eps / needed
+            if (notes and ratio < 2.0 * last_ratio) or last or not _back_off(decay, design):
+                raise SynthesisError(
+                    f"the closed-form Lyapunov matrix has margin {eps:.2e}, below the "
+                    f"{needed:.2e} that floating-point rounding in the LMI could hide, so no "
+                    f"certificate would hold ({'; '.join(notes) or 'no recovery possible'}). "
+                    "The decay is large against the harmonic spacing ω_1 for this many "
+                    "harmonics: lower the decay rate.",
+                    Status.ILL_CONDITIONED.value,
+                )
+            last_ratio = ratio
+            why = f"margin {eps:.2e} below the rounding estimate {needed:.2e}"
+        else:
+            out = _design(model, gram, g, p, eps, notes, start, (decay, beta, gamma, bo))
+            if not verify:
+                return out
+            report = out.certificate_report
+            assert report is not None
+            if report.valid:
+                return out
+            if last or not _back_off(decay, design) or not _rounding_failure(report):
+                raise SynthesisError(
+                    f"the closed-form certificate does not pass the independent check "
+                    f"({report.first_failure}"
+                    + "".join(f"; {n}" for n in notes)
+                    + f"). {Status.UNCERTIFIED.advice} Lower the decay, allow a larger bound, "
+                    "or use hinf (SDP) for this problem.",
+                    Status.UNCERTIFIED.value,
+                )
+            why = f"certificate check: {report.first_failure}"
+        # Sound recovery: a smaller decay (or a larger bound) only weakens the claim.
         if design is None:
             bo *= 4.0
-            notes.append(f"backoff raised to {bo:.3g}")
-        elif decay is None:
-            alpha *= 0.9
-            notes.append(f"decay lowered to {alpha:.6g}")
+            notes.append(f"backoff raised to {bo:.3g} ({why})")
         else:
-            break
-    if eps < needed:
-        raise SynthesisError(
-            f"the closed-form Lyapunov matrix has margin {eps:.2e}, below the {needed:.2e} that "
-            "floating-point rounding in the LMI could hide, so no certificate would hold "
-            f"({'; '.join(notes) or 'no recovery possible'}). The decay is large against the "
-            "harmonic spacing ω_1 for this many harmonics: lower the decay rate.",
-            Status.ILL_CONDITIONED.value,
-        )
+            alpha *= 0.7
+            notes.append(f"decay lowered to {alpha:.6g} ({why})")
+    raise AssertionError("unreachable: the last attempt returns or raises")
+
+
+def _back_off(decay: float | None, design: float | None) -> bool:
+    """Whether a sound recovery exists: a free bound (decay mode) or a free decay (β mode)."""
+    return design is None or decay is None
+
+
+def _rounding_failure(report: CertificateReport) -> bool:
+    """Whether the check failed only because a margin sits below the rounding bound."""
+    return all("not provably" in f or "not provable" in f for f in report.failures)
+
+
+def _design(
+    model: DisturbanceModel,
+    gram: ShiftedGramians,
+    g: float,
+    p: NDArray[np.float64],
+    eps: float,
+    notes: list[str],
+    start: float,
+    asked: tuple[float | None, float | None, float | None, float],
+) -> GainDesign:
+    """The GainDesign of L_d = γP⁻¹C_dᵀ with its shifted certificate and diagnostics."""
+    decay, beta, gamma, bo = asked
+    alpha = gram.alpha
     gain = np.asarray(g * np.linalg.solve(p, model.C_d.T), dtype=float)
     eig_p = np.linalg.eigvalsh(p)
     cond = float(eig_p[-1] / eig_p[0])
-    status = Status.CLOSED_FORM
     cert = Certificate.for_model(
         model, gain, gamma=g, alpha=alpha, formulation="shifted", P=p, method="hinf_fast"
     )
     diag = Diagnostics(
-        status=status,
+        status=Status.CLOSED_FORM,
         solver="closed form (two Lyapunov equations + generalised eigenvalue)",
         solve_time=time.perf_counter() - start,
         strictness=eps,
@@ -307,19 +377,9 @@ def hinf_fast(
             "gamma": g,
             "decay": alpha,
             "cond_P": cond,
-            "interpolation_bound": floor,
-            "recoveries": notes,
+            "interpolation_bound": model.interpolation_bound,
+            "recoveries": list(notes),
         },
     )
     params = {"decay": decay, "beta": beta, "gamma": gamma, "backoff": bo}
-    design_out = GainDesign(model, readonly(gain), "hinf_fast", params, diag, cert)
-    if verify and not design_out.certified:
-        report = design_out.certificate_report
-        assert report is not None
-        raise SynthesisError(
-            f"the closed-form certificate does not pass the independent check "
-            f"({report.first_failure}). {Status.UNCERTIFIED.advice} Lower the decay, allow "
-            "a larger bound, or use hinf (SDP) for this problem.",
-            Status.UNCERTIFIED.value,
-        )
-    return design_out
+    return GainDesign(model, readonly(gain), "hinf_fast", params, diag, cert)
