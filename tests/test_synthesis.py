@@ -283,10 +283,16 @@ def test_failed_sdp_falls_back_to_the_closed_form_of_the_same_lmi() -> None:
         ratio = float(rng.uniform(1.1, 3.0))
     m = afc.reparameterize(plant, basis)
     beta = 1.0 / (ratio * m.interpolation_bound)
-    with pytest.raises(afc.SynthesisError):
-        syn.hinf(m, beta=beta, formulation="unshifted")  # no closed form to fall back on
     d = syn.hinf(m, beta=beta)
+    assert "solver_error" in d.diagnostics.extra["sdp_failure"]
     assert d.method == "hinf" and d.parameters["fallback"] == "hinf_fast"
     assert "SDP failed" in d.diagnostics.message
     assert d.certified
     assert afc.hinf_norm(d.K_L)[0] < 1.0 / beta
+    # the unshifted request is recovered by the same shifted design, re-verified as an
+    # unshifted certificate (the shifted LMI implies both unshifted ones)
+    u = syn.hinf(m, beta=beta, formulation="unshifted")
+    assert u.parameters["fallback"] == "hinf_fast" and u.certified
+    assert u.certificate is not None and u.certificate.formulation == "unshifted"
+    assert u.certificate.alpha == pytest.approx(d.certificate.alpha, rel=1e-12)
+    assert "at most the unshifted optimum" in u.diagnostics.message

@@ -32,6 +32,7 @@ passes :func:`afcsynth.certificate.verify_certificate` is called certified.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -178,13 +179,16 @@ def _solve(
     prob = cp.Problem(objective, cons)
     start = time.perf_counter()
     try:
-        prob.solve(
-            solver=cp.CLARABEL,
-            tol_feas=SOLVER_TOL,
-            tol_gap_abs=SOLVER_TOL,
-            tol_gap_rel=SOLVER_TOL,
-            max_iter=500,
-        )
+        with warnings.catch_warnings():
+            # cvxpy warns "Solution may be inaccurate"; the status is reported, typed, instead
+            warnings.filterwarnings("ignore", "Solution may be inaccurate", UserWarning)
+            prob.solve(
+                solver=cp.CLARABEL,
+                tol_feas=SOLVER_TOL,
+                tol_gap_abs=SOLVER_TOL,
+                tol_gap_rel=SOLVER_TOL,
+                max_iter=500,
+            )
     except cp.SolverError as exc:
         return _Solution(
             Status.SOLVER_ERROR,
@@ -303,9 +307,10 @@ def hinf(
     SynthesisError
         If the solver fails or returns an inaccurate or ill-conditioned point; ``status``
         says which (``optimal_inaccurate``, ``solver_error``, ``ill_conditioned``, …).
-        For the shifted formulation without a weight, a failed SDP is first recovered by
-        the closed form of the same LMI (:func:`afcsynth.synthesis.hinf_fast`, decay > 0
-        or a bound needed), which the diagnostics then say.
+        Without a weight, a failed SDP (any solver status but ``optimal``) is first
+        recovered by the closed form of the shifted LMI
+        (:func:`afcsynth.synthesis.hinf_fast`, decay > 0 or a bound needed), re-verified
+        in the asked formulation; the diagnostics then say so.
     """
     try:
         return _hinf_sdp(
@@ -313,28 +318,83 @@ def hinf(
             decay_tol=decay_tol,
         )  # fmt: skip
     except SynthesisError as exc:
-        recoverable = exc.status in (Status.SOLVER_ERROR.value, Status.OPTIMAL_INACCURATE.value)
-        if not (recoverable and formulation == "shifted" and weight is None):
+        if exc.status not in _RECOVERABLE or weight is not None:
             raise
         if beta is None and not decay:
             raise
-        from afcsynth.synthesis.fast import hinf_fast
-
-        fast = hinf_fast(model, decay=decay or None, beta=beta, backoff=backoff)
         failure = exc
+    return _closed_form_fallback(model, beta, decay, formulation, backoff, failure)
+
+
+_RECOVERABLE = {
+    Status.SOLVER_ERROR.value,
+    Status.OPTIMAL_INACCURATE.value,
+    Status.INFEASIBLE.value,  # the LMIs here are always feasible for γ large enough
+    Status.INFEASIBLE_INACCURATE.value,
+    Status.USER_LIMIT.value,
+}
+"""Solver outcomes after which :func:`hinf` tries the closed form of the shifted LMI."""
+
+
+def _closed_form_fallback(
+    model: DisturbanceModel,
+    beta: float | None,
+    decay: float | None,
+    formulation: Formulation,
+    backoff: float,
+    failure: SynthesisError,
+) -> GainDesign:
+    """Recover a failed SDP with :func:`~afcsynth.synthesis.hinf_fast` (shifted LMI).
+
+    Sound for both formulations: the shifted LMI implies the unshifted BRL (it differs by
+    −2αP ≺ 0) and the decay LMI (its leading block), so a shifted (P, L_d) also certifies
+    the unshifted claim — with the shifted formulation's smaller decay. The certificate
+    is re-checked in the asked formulation; if that fails, the SDP failure is raised.
+    """
+    from afcsynth.synthesis.fast import hinf_fast
+
+    try:
+        fast = hinf_fast(model, decay=decay or None, beta=beta, backoff=backoff)
+    except InfeasibleBoundError:
+        if formulation == "shifted":
+            raise  # same LMI: the closed form's verdict is exact
+        raise failure from None
+    except SynthesisError as exc:
+        raise SynthesisError(
+            f"{failure} The closed form of the shifted LMI failed as well: {exc}", failure.status
+        ) from exc
+    cert = fast.certificate
+    assert cert is not None
+    if formulation == "unshifted":
+        cert = Certificate.for_model(
+            model, fast.L, gamma=cert.gamma, alpha=cert.alpha, formulation="unshifted",
+            P=cert.P, method="hinf",
+        )  # fmt: skip
+        report = verify_certificate(cert)
+        if not report.valid:
+            raise SynthesisError(
+                f"{failure} The closed-form shifted design does not verify as an unshifted "
+                f"certificate ({report.first_failure}).",
+                failure.status,
+            )
     d = fast.diagnostics
+    conservative = (
+        "; the decay is the shifted LMI's (at most the unshifted optimum)"
+        if formulation == "unshifted"
+        else ""
+    )
     diag = Diagnostics(
         status=d.status,
         solver=f"closed form (Clarabel failed: {failure.status})",
         solve_time=d.solve_time,
         strictness=d.strictness,
-        message=f"the SDP failed ({failure.status}); same shifted LMI solved in closed form: "
-        + d.message,
+        message=f"the SDP failed ({failure.status}); the shifted LMI solved in closed form"
+        + conservative + ": " + d.message,
         extra={**dict(d.extra), "sdp_failure": str(failure)},
-    )
-    params = {"beta": beta, "decay": decay, "weight": None, "formulation": "shifted",
+    )  # fmt: skip
+    params = {"beta": beta, "decay": decay, "weight": None, "formulation": formulation,
               "backoff": backoff, "fallback": "hinf_fast"}  # fmt: skip
-    return GainDesign(model, fast.L, "hinf", params, diag, fast.certificate)
+    return GainDesign(model, fast.L, "hinf", params, diag, cert)
 
 
 def _hinf_sdp(
