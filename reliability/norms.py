@@ -6,6 +6,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm import tqdm
 
 import afcsynth as afc
 from reliability.generators import random_stable_ss
@@ -29,12 +30,12 @@ class NormCampaign:
     notes: list[str] = field(default_factory=list)
 
 
-def run_norm_campaign(cases: int, seed: int = 20261213) -> NormCampaign:
+def run_norm_campaign(cases: int, seed: int = 20261213, progress: bool = False) -> NormCampaign:
     """Run ``cases`` systems (one in five from the near-axis generator, Re λ ≈ −1e−6|λ|)."""
     rng = np.random.default_rng(seed)
     out = NormCampaign()
     start = time.perf_counter()
-    for i in range(cases):
+    for i in tqdm(range(cases), desc="norm campaign", unit="system", disable=not progress):
         near = i % 5 == 4
         a, b, c, d = random_stable_ss(rng, near_axis=near)
         out.cases += 1

@@ -22,8 +22,8 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "reliability.md"
 
 def render(norm_cases: int, problems: int, seed: int) -> str:
     """Run both campaigns and return the Markdown page."""
-    norms = run_norm_campaign(norm_cases, seed)
-    synth = run_synthesis_campaign(problems, seed)
+    norms = run_norm_campaign(norm_cases, seed, progress=True)
+    synth = run_synthesis_campaign(problems, seed, progress=True)
     lines = [
         "# Reliability",
         "",

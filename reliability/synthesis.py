@@ -17,12 +17,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import expm
+from tqdm import tqdm
 
 import afcsynth as afc
 from afcsynth import synthesis as syn
 from reliability.generators import random_problem
 
-__all__ = ["METHODS", "SynthesisCampaign", "run_synthesis_campaign", "sinusoid_gain"]
+__all__ = [
+    "METHODS",
+    "SynthesisCampaign",
+    "campaign_case",
+    "run_synthesis_campaign",
+    "sinusoid_gain",
+]
 
 METHODS: dict[str, Callable[[afc.DisturbanceModel, float], syn.GainDesign]] = {
     "hinf_fast": lambda m, b: syn.hinf_fast(m, beta=b),
@@ -49,6 +56,7 @@ class SynthesisCampaign:
     worst_gain_ratio: float = 0.0  # max simulated L2 gain / γ over certified designs
     seconds: float = 0.0
     notes: list[str] = field(default_factory=list)
+    failures: list[str] = field(default_factory=list)  # typed failures, with their message
 
 
 def sinusoid_gain(design: syn.GainDesign, w: float) -> float:
@@ -88,14 +96,25 @@ def sinusoid_gain(design: syn.GainDesign, w: float) -> float:
     return float(np.sqrt(np.sum(y * y) / np.sum(u * u)))
 
 
-def run_synthesis_campaign(cases: int, seed: int = 20261213) -> SynthesisCampaign:
+def campaign_case(seed: int, i: int) -> tuple[afc.Plant, afc.HarmonicBasis, float]:
+    """Case ``i`` of the campaign with ``seed``: plant, harmonic set and ratio 1/(β·bound).
+
+    Every case has its own generator (seeded by ``(seed, i)``), so a failing case is
+    reproduced on its own and becomes a regression test.
+    """
+    rng = np.random.default_rng([seed, i])
+    plant, basis = random_problem(rng)
+    return plant, basis, float(rng.uniform(1.1, 3.0))
+
+
+def run_synthesis_campaign(
+    cases: int, seed: int = 20261213, progress: bool = False
+) -> SynthesisCampaign:
     """Run ``cases`` random problems through every method of :data:`METHODS`."""
-    rng = np.random.default_rng(seed)
     out = SynthesisCampaign()
     start = time.perf_counter()
-    for i in range(cases):
-        plant, basis = random_problem(rng)
-        ratio = float(rng.uniform(1.1, 3.0))
+    for i in tqdm(range(cases), desc="synthesis campaign", unit="problem", disable=not progress):
+        plant, basis, ratio = campaign_case(seed, i)
         out.cases += 1
         try:
             model = afc.reparameterize(plant, basis)
@@ -111,6 +130,7 @@ def run_synthesis_campaign(cases: int, seed: int = 20261213) -> SynthesisCampaig
                     f" ({exc.status})" if isinstance(exc, afc.SynthesisError) else ""
                 )
                 out.typed_failures[key] += 1
+                out.failures.append(f"case {i} {name}: {type(exc).__name__}: {exc}")
                 continue
             except Exception as exc:
                 out.silent_failures.append(f"case {i} {name}: untyped {type(exc).__name__}: {exc}")

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import pytest
-
 from reliability.norms import run_norm_campaign
 from reliability.synthesis import run_synthesis_campaign
 
@@ -17,7 +15,6 @@ def test_norm_campaign_has_no_silent_failure() -> None:
     assert r.worst_grid_excess < 1e-6
 
 
-@pytest.mark.filterwarnings("ignore::UserWarning")
 def test_synthesis_campaign_has_no_silent_failure() -> None:
     r = run_synthesis_campaign(6, seed=3)
     assert not r.silent_failures, r.silent_failures
