@@ -14,7 +14,7 @@ from afcsynth.errors import DimensionError, SynthesisError
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
-__all__ = ["kalman", "process_covariance"]
+__all__ = ["RICCATI_RTOL", "kalman", "process_covariance"]
 
 
 def process_covariance(
@@ -55,6 +55,29 @@ def process_covariance(
     return (mat + mat.T) / 2
 
 
+RICCATI_RTOL = 1e-10
+"""Largest relative residual of the (balanced) Riccati equation accepted."""
+
+
+def _balancing(model: DisturbanceModel, q: NDArray[np.float64], r: float) -> NDArray[np.float64]:
+    """Per-harmonic state scaling t_k = (q_k r/‖c_k‖²)^(1/4).
+
+    In x_d = diag(t) x' the Hamiltonian's coupling blocks C'ᵀC'/r and Q' have equal size
+    on every harmonic, so a harmonic with |P̄1(jω_k)| ~ 1e−9 is as well resolved as one
+    with |P̄1| ~ 1; the scaling commutes with A_d (constant on each cos/sin pair).
+    """
+    cd = model.C_d[0]
+    qd = np.diag(q)
+    off = int(model.basis.dc)
+    c2 = cd**2
+    c2[off::2] = c2[off::2] + c2[off + 1 :: 2]
+    c2[off + 1 :: 2] = c2[off::2]
+    qd = qd.copy()
+    qd[off::2] = 0.5 * (qd[off::2] + qd[off + 1 :: 2])
+    qd[off + 1 :: 2] = qd[off::2]
+    return np.asarray((qd * r / c2) ** 0.25)
+
+
 def kalman(
     model: DisturbanceModel,
     process_noise: float | Sequence[float] | NDArray[np.float64] = 1.0,
@@ -65,26 +88,41 @@ def kalman(
     The harmonic model ẋ_d = A_d x_d + w, e − P̄1u = C_d x_d + v (eq. 4.20) with
     E[wwᵀ] = Q, E[v²] = R, solved with scipy's algebraic Riccati solver. Only the ratio
     Q/R matters; a larger ratio gives a faster, less noise-robust observer.
+
+    The equation is solved in per-harmonic balanced coordinates (see ``_balancing``)
+    and refused unless its relative residual is below :data:`RICCATI_RTOL` and the gain
+    stabilises A_d − L_dC_d.
     """
     q = process_covariance(model, process_noise)
     r = positive("measurement_noise", measurement_noise)
     start = time.perf_counter()
+    t = _balancing(model, q, r)
+    a = model.A_d
+    c = model.C_d * t  # x_d = T x', T = diag(t) commutes with A_d
+    qs = q / np.outer(t, t)
     try:
-        sigma = solve_continuous_are(model.A_d.T, model.C_d.T, q, np.array([[r]]))
+        sig = np.asarray(solve_continuous_are(a.T, c.T, qs, np.array([[r]])), dtype=float)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise SynthesisError(
-            f"the Kalman Riccati equation has no solution: {exc}", "solver_error"
+            f"the Kalman Riccati equation has no solution: {exc}", Status.SOLVER_ERROR.value
         ) from exc
-    sigma = np.asarray(sigma, dtype=float)
-    gain = sigma @ model.C_d.T / r
+    sig = (sig + sig.T) / 2
+    sc = sig @ c.T
+    residual = a @ sig + sig @ a.T - sc @ sc.T / r + qs
+    scale = 2 * np.linalg.norm(a) * np.linalg.norm(sig) + np.linalg.norm(sc) ** 2 / r
+    rel = float(np.linalg.norm(residual) / (scale + np.linalg.norm(qs)))
+    gain = t[:, None] * sc / r  # L_d = Σ C_dᵀ/r with Σ = T Σ' T
+    sigma = sig * np.outer(t, t)
     a_l = model.A_d - gain @ model.C_d
-    residual = (
-        model.A_d @ sigma + sigma @ model.A_d.T - sigma @ model.C_d.T @ model.C_d @ sigma / r + q
-    )
-    rel = float(np.linalg.norm(residual)) / max(1.0, float(np.linalg.norm(q)))
-    if np.max(np.linalg.eigvals(a_l).real) >= 0:
+    abscissa = float(np.max(np.linalg.eigvals(a_l).real))
+    if rel > RICCATI_RTOL or not abscissa < 0:
         raise SynthesisError(
-            "the Riccati solution does not stabilise A_d − L_d C_d", "solver_error"
+            f"the Riccati solution is not accurate enough to trust: relative residual "
+            f"{rel:.1e} (limit {RICCATI_RTOL:.0e}), spectral abscissa of A_d − L_dC_d "
+            f"{abscissa:.3g}. The Kalman poles are too close to the harmonic frequencies for "
+            "double precision (|P̄1(jω_k)|²·Q/R tiny against ω_k): raise the process noise "
+            "of the weak harmonics or use hinf_fast.",
+            Status.ILL_CONDITIONED.value,
         )
     diag = Diagnostics(
         status=Status.CLOSED_FORM,
