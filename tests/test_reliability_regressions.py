@@ -7,7 +7,9 @@ passes ``verify_certificate`` and whose claim an independent norm computation co
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
+from scipy import signal
 
 import afcsynth as afc
 from reliability.synthesis import METHODS, campaign_case
@@ -41,3 +43,44 @@ def test_once_failing_case_is_now_certified(case: int, method: str) -> None:
     value, _ = afc.hinf_norm(design.K_L)
     assert value < cert.gamma  # an independent computation agrees with the claim
     assert design.spectral_abscissa < -cert.alpha
+
+
+def _campaign_model(case: int) -> afc.DisturbanceModel:
+    plant, basis, _ = campaign_case(20261213, case)
+    return afc.reparameterize(plant, basis)
+
+
+def test_kalman_on_a_tiny_gain_plant_matches_the_closed_form_pole() -> None:
+    """Case 212 (|P̄1(jω_1)| = 4e−9, one harmonic): scipy refused the unbalanced Riccati
+    equation. For one harmonic with Q = qI the Kalman poles are the stable roots of
+    (s² + ω²)² − ρ(s² − ω²), ρ = q‖c‖²/r, whose real part is sqrt(ρ/2) to O(ρ/ω²)."""
+    m = _campaign_model(212)
+    q, r = 1.0, 1e-2
+    rho = q * float(np.sum(m.C_d**2)) / r
+    w = float(m.basis.omega[0])
+    z_re, z_im = -(w**2) + rho / 2, np.sqrt(8 * rho * w**2 - rho**2) / 2
+    exact = np.sqrt(z_im**2 / (np.hypot(z_re, z_im) - z_re) / 2)  # Re √z without cancellation
+    d = afc.synthesis.kalman(m, q, r)
+    assert -d.spectral_abscissa == pytest.approx(exact, rel=1e-5)
+    assert d.diagnostics.extra["riccati_residual"] < 1e-12
+
+
+def test_kalman_refuses_nothing_silently_on_a_wide_span_plant() -> None:
+    """Case 362 (|P̄1| spans 1.8e9): scipy returned a Σ with relative residual 2.1,
+    which was accepted; the balanced equation is solved to rounding."""
+    d = afc.synthesis.kalman(_campaign_model(362), 1.0, 1e-2)
+    assert d.diagnostics.extra["riccati_residual"] < 1e-12
+    assert d.spectral_abscissa < 0
+
+
+def test_modal_placement_agrees_with_scipy_and_solves_the_wide_span_case() -> None:
+    m = afc.reparameterize(
+        afc.Plant.from_tf(([1, 2, -24], [1, 9, 26, 24])), afc.HarmonicBasis(10.0, 3)
+    )
+    poles = [-1.0, -2 + 1j, -2 - 1j, -0.5 + 3j, -0.5 - 3j, -1.5 + 2j, -1.5 - 2j]
+    ref = signal.place_poles(m.A_d.T, m.C_d.T, poles).gain_matrix.T  # an independent method
+    got = afc.synthesis.place(m, poles).L
+    assert np.max(np.abs(got - ref)) <= 1e-10 * np.max(np.abs(ref))
+    # case 362: place_poles missed the poles by 2.6e−6 (relative); the closed form does not
+    d = afc.synthesis.place(_campaign_model(362))
+    assert d.diagnostics.extra["max_relative_pole_error"] < 1e-8

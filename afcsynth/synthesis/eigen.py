@@ -3,6 +3,7 @@ unknown-input disturbance observer (eqs. 4.13–4.14, Example 4.2)."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -15,7 +16,7 @@ from scipy.signal import place_poles
 from afcsynth._checks import positive, readonly
 from afcsynth.errors import DimensionError, SynthesisError
 from afcsynth.reparam import DisturbanceModel
-from afcsynth.synthesis._common import as_poles
+from afcsynth.synthesis._common import as_poles, modal_form
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
 __all__ = ["PLACE_RTOL", "AugmentedObserverDesign", "default_poles", "place", "uido"]
@@ -47,6 +48,24 @@ def _place(
     except ValueError as exc:
         raise DimensionError(f"pole placement failed for poles {poles.tolist()!r}: {exc}") from exc
     gain = np.asarray(res.gain_matrix, dtype=float).T
+    diag = _achieved(a, c, gain, poles, "scipy.signal.place_poles", start)
+    extra = {
+        **dict(diag.extra),
+        "rtol": float(res.rtol),
+        "computed_poles": [[p.real, p.imag] for p in np.asarray(res.computed_poles)],
+    }
+    return gain, dataclasses.replace(diag, iterations=int(res.nb_iter), extra=extra)
+
+
+def _achieved(
+    a: NDArray[np.float64],
+    c: NDArray[np.float64],
+    gain: NDArray[np.float64],
+    poles: NDArray[np.complex128],
+    solver: str,
+    start: float,
+) -> Diagnostics:
+    """Refuse a gain whose computed poles λ(A − LC) miss ``poles`` by more than PLACE_RTOL."""
     achieved = np.linalg.eigvals(a - gain @ c)
     dist = np.abs(achieved[:, None] - poles[None, :]) / np.maximum(1.0, np.abs(poles))[None, :]
     rows, cols = linear_sum_assignment(dist)
@@ -59,21 +78,44 @@ def _place(
             "|P1(jω_k)| spanning many decades); use kalman or hinf_fast instead.",
             Status.ILL_CONDITIONED.value,
         )
-    diag = Diagnostics(
+    return Diagnostics(
         status=Status.CLOSED_FORM,
-        solver="scipy.signal.place_poles",
+        solver=solver,
         solve_time=time.perf_counter() - start,
-        iterations=int(res.nb_iter),
         message=f"largest relative pole error {err:.2e}",
         extra={
-            "rtol": float(res.rtol),
-            "computed_poles": [[p.real, p.imag] for p in np.asarray(res.computed_poles)],
             "achieved_poles": [[p.real, p.imag] for p in achieved],
             "max_relative_pole_error": err,
             "gain_norm": float(np.linalg.norm(gain)),
         },
     )
-    return gain, diag
+
+
+def _modal_gain(model: DisturbanceModel, poles: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """The unique L_d with λ(A_d − L_dC_d) = ``poles``, in closed form (modal coordinates).
+
+    With A_d = VΛVᴴ (:func:`~afcsynth.synthesis._common.modal_form`), c̃ = C_dV and
+    l̃ = VᴴL_d, det(sI − Λ + l̃c̃) = ∏_j(s − λ_j) + Σ_i c̃_i l̃_i ∏_{j≠i}(s − λ_j); asking it
+    to equal ∏_k(s − μ_k) at s = λ_i gives
+
+        l̃_i = ∏_k(λ_i − μ_k) / (c̃_i ∏_{j≠i}(λ_i − λ_j)),
+
+    the observer form of Ackermann's formula without its ill-conditioned controllability
+    matrix. The products are accumulated as sums of logarithms of the moduli and products
+    of unit phases, so no factor over- or underflows; every l̃_i then has a small relative
+    error (a few ulps per factor), even when |P̄1(jω_k)| spans many decades.
+    """
+    v, lam = modal_form(model)
+    c = (model.C_d @ v)[0]
+    logmag = np.zeros(lam.size)
+    phase = np.ones(lam.size, dtype=complex)
+    for i, li in enumerate(lam):
+        num = li - poles
+        den = li - np.delete(lam, i)
+        logmag[i] = np.sum(np.log(np.abs(num))) - np.sum(np.log(np.abs(den)))
+        phase[i] = np.prod(num / np.abs(num)) / np.prod(den / np.abs(den))
+    lt = np.exp(logmag) * phase / c
+    return np.asarray((v @ lt).real.reshape(-1, 1), dtype=float)
 
 
 def place(
@@ -92,8 +134,10 @@ def place(
     Returns
     -------
     GainDesign
-        Diagnostics keep scipy's ``rtol``, ``nb_iter``, ``computed_poles`` and the poles
-        actually achieved by the returned gain. No certificate: eigenvalue assignment
+        The gain is computed in closed form (:func:`_modal_gain`: unique for the
+        single-output observer, no iteration); the diagnostics keep the poles actually
+        achieved by it, and a gain whose computed poles miss by more than
+        :data:`PLACE_RTOL` is refused. No certificate: eigenvalue assignment
         makes no robustness claim (see :func:`afcsynth.certificate.certify_gain`).
 
     Examples
@@ -105,7 +149,9 @@ def place(
     [-1.7453, -3.5941, 0.5483, -3.868, 0.5144, -3.3161, -0.9722]
     """
     p = default_poles(model, sigma) if poles is None else as_poles("poles", poles, model.size)
-    gain, diag = _place(model.A_d, model.C_d, p)
+    start = time.perf_counter()
+    gain = _modal_gain(model, p)
+    diag = _achieved(model.A_d, model.C_d, gain, p, "closed form (modal Ackermann)", start)
     params = {"poles": p.tolist(), "sigma": sigma}
     return GainDesign(model, readonly(gain), "place", params, diag)
 

@@ -35,30 +35,11 @@ from afcsynth._checks import positive, readonly
 from afcsynth.certificate import Certificate, CertificateReport
 from afcsynth.errors import InfeasibleBoundError, SynthesisError
 from afcsynth.reparam import DisturbanceModel
+from afcsynth.synthesis._common import modal_form
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 from afcsynth.synthesis.lmi import DEFAULT_BACKOFF
 
 __all__ = ["ShiftedGramians", "hinf_fast", "shifted_gramians", "shifted_infimum"]
-
-
-def _unitary_blocks(
-    model: DisturbanceModel,
-) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
-    """V (block-diagonal unitary) and the eigenvalues λ_k = jω (no shift) with A_d = VΛVᴴ."""
-    n = model.size
-    v = np.zeros((n, n), dtype=complex)
-    lam = np.zeros(n, dtype=complex)
-    off = 0
-    if model.basis.dc:
-        v[0, 0] = 1.0
-        off = 1
-    r = 1.0 / math.sqrt(2.0)
-    for i, w in enumerate(model.basis.omega):
-        j = off + 2 * i
-        v[j, j], v[j, j + 1] = r, r
-        v[j + 1, j], v[j + 1, j + 1] = 1j * r, -1j * r
-        lam[j], lam[j + 1] = 1j * w, -1j * w
-    return v, lam
 
 
 def _lyap(
@@ -84,7 +65,7 @@ class ShiftedGramians:
 def shifted_gramians(model: DisturbanceModel, alpha: float) -> ShiftedGramians:
     """The two Lyapunov solutions and the infimum γ*(α) of the shifted formulation."""
     a = positive("decay", alpha)
-    v, lam = _unitary_blocks(model)
+    v, lam = modal_form(model)
     lam = lam + a
     xc = _lyap(v, lam, model.C_d)
     xf = _lyap(v, lam, model.F_d)
