@@ -32,6 +32,7 @@ from afcsynth._checks import as_matrix, positive, readonly
 from afcsynth.errors import DimensionError, ImproperSystemError, NonFiniteError, UnstablePlantError
 from afcsynth.norms import hinf_norm
 from afcsynth.plant import Plant
+from afcsynth.poles import observer_poles
 from afcsynth.reparam import DisturbanceModel
 
 __all__ = [
@@ -599,8 +600,7 @@ class RootLocusTable:
 
 
 def _gradient_poles(model: DisturbanceModel, gamma: float) -> NDArray[np.complex128]:
-    cd = model.C_d
-    return np.asarray(np.linalg.eigvals(model.A_d - gamma * (cd.T @ cd)), dtype=complex)
+    return observer_poles(model, gamma * model.C_d.T)
 
 
 def root_locus_table(model: DisturbanceModel, gammas: ArrayLike) -> RootLocusTable:

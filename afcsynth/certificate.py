@@ -133,6 +133,7 @@ from afcsynth.errors import (
 from afcsynth.harmonics import HarmonicBasis
 from afcsynth.norms import hinf_norm, sigma_max
 from afcsynth.plant import Plant, weight_matrices
+from afcsynth.poles import observer_poles
 from afcsynth.reparam import DisturbanceModel, reparameterize
 
 __all__ = [
@@ -572,7 +573,7 @@ def _check(cert: Certificate, full_norm: bool | None) -> tuple[list[str], dict[s
 
     # --- floating-point cross-checks: stability, decay, H∞ (not the proof)
     a_l = model.A_d - ll @ model.C_d
-    poles = np.asarray(np.linalg.eigvals(a_l), dtype=complex)
+    poles = observer_poles(model, ll)
     abscissa = float(np.max(poles.real))
     margins["spectral_abscissa"] = abscissa
     stable = abscissa < 0.0
@@ -977,7 +978,7 @@ def _certify(
             raise DimensionError(f"gamma must be > 0, got {gamma!r}.")
     floor = model.interpolation_bound
     a_l = model.A_d - ll @ model.C_d
-    poles = np.asarray(np.linalg.eigvals(a_l), dtype=complex)
+    poles = observer_poles(model, ll)
     abscissa = float(np.max(poles.real))
     if not abscissa < -a:
         raise InfeasibleBoundError(

@@ -10,6 +10,7 @@ import afcsynth
 import afcsynth.analysis
 import afcsynth.certificate
 import afcsynth.controllers
+import afcsynth.poles
 import afcsynth.robust
 import afcsynth.simulate
 import afcsynth.synthesis
@@ -18,6 +19,7 @@ MODULES: list[tuple[str, ModuleType]] = [
     ("afcsynth", afcsynth),
     ("afcsynth.synthesis", afcsynth.synthesis),
     ("afcsynth.analysis", afcsynth.analysis),
+    ("afcsynth.poles", afcsynth.poles),
     ("afcsynth.certificate", afcsynth.certificate),
     ("afcsynth.simulate", afcsynth.simulate),
     ("afcsynth.controllers", afcsynth.controllers),

@@ -1,8 +1,7 @@
-"""Validation and the modal form of A_d, shared by the synthesis methods."""
+"""Validation shared by the synthesis methods."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -10,9 +9,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from afcsynth.errors import DimensionError, NonFiniteError
-from afcsynth.reparam import DisturbanceModel
 
-__all__ = ["as_poles", "modal_form"]
+__all__ = ["as_poles"]
 
 
 def as_poles(
@@ -40,23 +38,3 @@ def as_poles(
             "complex poles in conjugate pairs."
         )
     return p
-
-
-def modal_form(
-    model: DisturbanceModel,
-) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
-    """V (block-diagonal unitary) and the eigenvalues λ = 0 (DC), ±jω_k with A_d = VΛVᴴ."""
-    n = model.size
-    v = np.zeros((n, n), dtype=complex)
-    lam = np.zeros(n, dtype=complex)
-    off = 0
-    if model.basis.dc:
-        v[0, 0] = 1.0
-        off = 1
-    r = 1.0 / math.sqrt(2.0)
-    for i, w in enumerate(model.basis.omega):
-        j = off + 2 * i
-        v[j, j], v[j, j + 1] = r, r
-        v[j + 1, j], v[j + 1, j + 1] = 1j * r, -1j * r
-        lam[j], lam[j + 1] = 1j * w, -1j * w
-    return v, lam

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from afcsynth.certificate import Certificate, CertificateReport
+from afcsynth.poles import observer_poles
 from afcsynth.reparam import DisturbanceModel
 
 __all__ = ["Diagnostics", "GainDesign", "Status", "observer_matrix"]
@@ -138,8 +139,9 @@ class GainDesign:
 
     @property
     def poles(self) -> NDArray[np.complex128]:
-        """Observer (DOB-AFC closed-loop) poles λ(A_d − L_d C_d)."""
-        return np.asarray(np.linalg.eigvals(self.A_L), dtype=complex)
+        """Observer (DOB-AFC closed-loop) poles λ(A_d − L_d C_d), polished on the secular
+        equation (:func:`afcsynth.poles.observer_poles`)."""
+        return observer_poles(self.model, self.L)
 
     @property
     def spectral_abscissa(self) -> float:

@@ -15,8 +15,9 @@ from scipy.signal import place_poles
 
 from afcsynth._checks import positive, readonly
 from afcsynth.errors import DimensionError, SynthesisError
+from afcsynth.poles import modal_form, observer_poles
 from afcsynth.reparam import DisturbanceModel
-from afcsynth.synthesis._common import as_poles, modal_form
+from afcsynth.synthesis._common import as_poles
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
 __all__ = ["PLACE_RTOL", "AugmentedObserverDesign", "default_poles", "place", "uido"]
@@ -64,9 +65,14 @@ def _achieved(
     poles: NDArray[np.complex128],
     solver: str,
     start: float,
+    model: DisturbanceModel | None = None,
 ) -> Diagnostics:
-    """Refuse a gain whose computed poles λ(A − LC) miss ``poles`` by more than PLACE_RTOL."""
-    achieved = np.linalg.eigvals(a - gain @ c)
+    """Refuse a gain whose computed poles λ(A − LC) miss ``poles`` by more than PLACE_RTOL.
+
+    With ``model`` (A, C = A_d, C_d) the poles are polished on the secular equation
+    (:func:`afcsynth.poles.observer_poles`).
+    """
+    achieved = np.linalg.eigvals(a - gain @ c) if model is None else observer_poles(model, gain)
     dist = np.abs(achieved[:, None] - poles[None, :]) / np.maximum(1.0, np.abs(poles))[None, :]
     rows, cols = linear_sum_assignment(dist)
     err = float(np.max(dist[rows, cols]))
@@ -94,7 +100,7 @@ def _achieved(
 def _modal_gain(model: DisturbanceModel, poles: NDArray[np.complex128]) -> NDArray[np.float64]:
     """The unique L_d with λ(A_d − L_dC_d) = ``poles``, in closed form (modal coordinates).
 
-    With A_d = VΛVᴴ (:func:`~afcsynth.synthesis._common.modal_form`), c̃ = C_dV and
+    With A_d = VΛVᴴ (:func:`~afcsynth.poles.modal_form`), c̃ = C_dV and
     l̃ = VᴴL_d, det(sI − Λ + l̃c̃) = ∏_j(s − λ_j) + Σ_i c̃_i l̃_i ∏_{j≠i}(s − λ_j); asking it
     to equal ∏_k(s − μ_k) at s = λ_i gives
 
@@ -151,7 +157,7 @@ def place(
     p = default_poles(model, sigma) if poles is None else as_poles("poles", poles, model.size)
     start = time.perf_counter()
     gain = _modal_gain(model, p)
-    diag = _achieved(model.A_d, model.C_d, gain, p, "closed form (modal Ackermann)", start)
+    diag = _achieved(model.A_d, model.C_d, gain, p, "closed form (modal Ackermann)", start, model)
     params = {"poles": p.tolist(), "sigma": sigma}
     return GainDesign(model, readonly(gain), "place", params, diag)
 

@@ -34,8 +34,8 @@ from scipy.optimize import brentq
 from afcsynth._checks import positive, readonly
 from afcsynth.certificate import Certificate, CertificateReport
 from afcsynth.errors import InfeasibleBoundError, SynthesisError
+from afcsynth.poles import modal_form
 from afcsynth.reparam import DisturbanceModel
-from afcsynth.synthesis._common import modal_form
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 from afcsynth.synthesis.lmi import DEFAULT_BACKOFF
 

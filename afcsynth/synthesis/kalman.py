@@ -11,6 +11,7 @@ from scipy.linalg import solve_continuous_are
 
 from afcsynth._checks import positive, readonly
 from afcsynth.errors import DimensionError, SynthesisError
+from afcsynth.poles import observer_poles
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
@@ -113,8 +114,7 @@ def kalman(
     rel = float(np.linalg.norm(residual) / (scale + np.linalg.norm(qs)))
     gain = t[:, None] * sc / r  # L_d = Σ C_dᵀ/r with Σ = T Σ' T
     sigma = sig * np.outer(t, t)
-    a_l = model.A_d - gain @ model.C_d
-    abscissa = float(np.max(np.linalg.eigvals(a_l).real))
+    abscissa = float(np.max(observer_poles(model, gain).real))
     if rel > RICCATI_RTOL or not abscissa < 0:
         raise SynthesisError(
             f"the Riccati solution is not accurate enough to trust: relative residual "

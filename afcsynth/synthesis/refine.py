@@ -35,6 +35,7 @@ from scipy.linalg import solve_continuous_lyapunov
 from afcsynth._checks import positive, readonly
 from afcsynth.errors import DimensionError, InfeasibleBoundError
 from afcsynth.norms import hinf_norm
+from afcsynth.poles import observer_poles
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 from afcsynth.synthesis.lmi import DEFAULT_BACKOFF
@@ -213,7 +214,7 @@ def refine(
         xv = np.asarray(res["x"]).ravel()
         lv = np.asarray(gain_fn(xv)).reshape(-1, 1)
         value, peak = hinf_norm((model.A_d - lv @ model.C_d, lv, model.F_d, np.zeros((1, 1))))
-        decay_now = float(-np.max(np.linalg.eigvals(model.A_d - lv @ model.C_d).real))
+        decay_now = float(-np.max(observer_poles(model, lv).real))
         if np.isfinite(value) and value < acceptable and decay_now > best_decay:
             best_gain, best_decay, best_x = lv, decay_now, xv
             if value <= goal * (1.0 + 1e-9):
@@ -228,7 +229,7 @@ def refine(
         message = f"{rounds} round(s), best ‖K_L‖∞ = {best_norm[0]:.8g}"
     if best_gain is None:
         return _fallback(base, f"refine found no admissible gain ({message}); returning the start")
-    decay = float(-np.max(np.linalg.eigvals(model.A_d - best_gain @ model.C_d).real))
+    decay = float(-np.max(observer_poles(model, best_gain).real))
     if decay <= start_decay:
         return _fallback(
             base, f"refine did not beat the start's decay {start_decay:.6g} (got {decay:.6g})"

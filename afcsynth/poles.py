@@ -1,0 +1,97 @@
+"""Observer poles λ(A_d − L_dC_d), accurate even where eigenvalue routines are not.
+
+For wide-span problems (|P̄1(jω_k)| over many decades) some observer poles lie within
+~1e−9·ω_k of the harmonic frequencies jω_k while ‖L_dC_d‖ is huge; a backward-stable
+eigenvalue routine then has absolute error ~u‖A_d − L_dC_d‖, larger than the decay rate
+it should resolve, and may even report a stable observer as unstable.
+
+In the modal coordinates of A_d (A_d = VΛVᴴ, :func:`modal_form`) the observer matrix is
+Λ − l̃c̃ (l̃ = VᴴL_d, c̃ = C_dV), whose eigenvalues are the roots of the secular equation
+
+    1 + Σ_i a_i/(s − λ_i) = 0,     a_i = c̃_i l̃_i.
+
+Near λ_w, in the offset δ = s − λ_w, this reads h(δ) = δ + a_w + δ·Σ_{i≠w} a_i/(λ_w − λ_i
++ δ) = 0, which determines δ to high relative accuracy (the small offset is never
+formed as a difference of two large numbers). :func:`observer_poles` takes the
+eigenvalues as starting points and polishes each by Newton's method on h about its
+nearest λ_w — the technique of divide-and-conquer eigensolvers, here for a complex
+spectrum.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from afcsynth.reparam import DisturbanceModel
+
+__all__ = ["modal_form", "observer_poles"]
+
+_NEWTON_STEPS = 40
+
+
+def modal_form(
+    model: DisturbanceModel,
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """V (block-diagonal unitary) and the eigenvalues λ = 0 (DC), ±jω_k with A_d = VΛVᴴ."""
+    n = model.size
+    v = np.zeros((n, n), dtype=complex)
+    lam = np.zeros(n, dtype=complex)
+    off = 0
+    if model.basis.dc:
+        v[0, 0] = 1.0
+        off = 1
+    r = 1.0 / math.sqrt(2.0)
+    for i, w in enumerate(model.basis.omega):
+        j = off + 2 * i
+        v[j, j], v[j, j + 1] = r, r
+        v[j + 1, j], v[j + 1, j + 1] = 1j * r, -1j * r
+        lam[j], lam[j + 1] = 1j * w, -1j * w
+    return v, lam
+
+
+def _polish(a: NDArray[np.complex128], lam: NDArray[np.complex128], s0: complex) -> complex:
+    """Newton on h(δ) about the λ_w nearest s0; returns the polished root (or s0)."""
+    w = int(np.argmin(np.abs(lam - s0)))
+    d = np.delete(lam[w] - lam, w)
+    aw = a[w]
+    ai = np.delete(a, w)
+    delta = s0 - lam[w]
+    for _ in range(_NEWTON_STEPS):
+        q = d + delta
+        if np.any(q == 0):
+            return s0
+        h = delta + aw + delta * np.sum(ai / q)
+        dh = 1.0 + np.sum(ai * d / (q * q))
+        if dh == 0 or not np.isfinite(dh):
+            return s0
+        step = h / dh
+        delta = delta - step
+        if abs(step) <= 4e-16 * abs(delta) or not np.isfinite(delta):
+            break
+    root = complex(lam[w] + delta)
+    return root if math.isfinite(root.real) and math.isfinite(root.imag) else s0
+
+
+def observer_poles(model: DisturbanceModel, L: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """λ(A_d − L_dC_d): eigenvalues polished on the secular equation (module docstring).
+
+    The polished set is used only if it is a set of distinct roots as the starting set
+    was (Newton can move two starting points onto one root); otherwise the eigenvalues
+    are returned as computed.
+    """
+    gain = np.asarray(L, dtype=float).reshape(-1, 1)
+    guess = np.asarray(np.linalg.eigvals(model.A_d - gain @ model.C_d), dtype=complex)
+    v, lam = modal_form(model)
+    a = (model.C_d @ v)[0] * (np.conj(v).T @ gain)[:, 0]
+    polished = np.array([_polish(a, lam, complex(s)) for s in guess])
+    scale = np.maximum(1.0, np.abs(polished))
+    gap = np.abs(polished[:, None] - polished[None, :]) / scale[:, None]
+    np.fill_diagonal(gap, np.inf)
+    g0 = np.abs(guess[:, None] - guess[None, :]) / np.maximum(1.0, np.abs(guess))[:, None]
+    np.fill_diagonal(g0, np.inf)
+    if np.min(gap, initial=np.inf) < 1e-3 * np.min(g0, initial=np.inf):
+        return guess
+    return polished
