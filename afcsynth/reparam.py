@@ -85,9 +85,11 @@ def _check_nonzero(
             msg = (
                 f"Assumption {assumption} fails at harmonic {k} (ω = {w:.6g} rad/s): "
                 f"|{name}(jω_{k})| = {mag:.3e}, {ratio:.1e} times the largest harmonic gain "
-                f"(threshold {rtol:g}). {name} has a zero at or near s = ±jω_{k}, so this "
+                f"(threshold {rtol:g}). Either {name} has a zero at or near s = ±jω_{k} or it "
+                "rolls off by more than that across the harmonic set; either way this "
                 f"harmonic cannot be produced at the output (Remark 3.1) and the {k}-th mode "
-                f"of (A_d, C_d) is unobservable. Either {remedy}, or change the plant."
+                f"of (A_d, C_d) is unobservable in double precision. Either {remedy}, or "
+                "change the plant."
             )
             cls = AssumptionA33Error if assumption == "A3.3" else AssumptionA34Error
             raise cls(msg, harmonic=k)

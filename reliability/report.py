@@ -39,7 +39,11 @@ def render(norm_cases: int, problems: int, seed: int) -> str:
         "rounding of forming and factorising the matrix (after an exact power-of-two "
         "congruence scaling), and cross-checks γ by a Hamiltonian level test.",
         "- `hinf` verifies its certificate before returning, and backs the bound (or the "
-        "decay) off soundly when the check fails; `hinf_fast` verifies and refuses. Every "
+        "decay) off soundly when the check fails; an SDP that ends in any status but "
+        "`optimal` is recovered by the closed form of the shifted LMI, re-verified in the "
+        "asked formulation (the shifted LMI implies the unshifted ones). `hinf_fast` "
+        "verifies, backs the decay (or bound) off soundly on a rounding failure, and "
+        "otherwise refuses. Every "
         "other outcome is a typed error: `InfeasibleBoundError` (impossible request, with the "
         "interpolation bound), `SynthesisError` with status `solver_error`, "
         "`optimal_inaccurate`, `infeasible`, `ill_conditioned` or `uncertified`.",
@@ -93,21 +97,45 @@ def render(norm_cases: int, problems: int, seed: int) -> str:
         f"- worst simulated gain / γ over certified designs: {synth.worst_gain_ratio:.6f}",
         f"- time: {synth.seconds:.0f} s",
         "",
-        "Typed failures by kind:",
+        "Typed failures (each case is reproduced alone by "
+        "`reliability.synthesis.campaign_case(seed, i)`):",
         "",
     ]
-    for key, count in sorted(synth.typed_failures.items()):
-        lines.append(f"- {key}: {count}")
+    lines += [f"- {f}" for f in synth.failures] or ["- none"]
     if synth.silent_failures:
         lines += ["", "Silent failures:", ""] + [f"- {s}" for s in synth.silent_failures]
+    valid = synth.cases - sum(synth.invalid_problems.values())
+    rates = {
+        name: sum(v for k, v in synth.typed_failures.items() if k.startswith(f"{name}:"))
+        / max(valid, 1)
+        for name in METHODS
+    }
+    above = {k: r for k, r in rates.items() if r > 1e-3}
     lines += [
         "",
         "## Limitations",
         "",
-        "- Typed failures are above the issue's 0.1 % target: they are concentrated in "
-        "problems where |P̄1(jω_k)| spans many decades or is nearly zero at a harmonic, and in "
-        "requests with 1/β close to the interpolation bound (the allowed decay is then tiny "
-        "and the LMI margin sits near rounding). None of them is silent.",
+        (
+            "- Every method's typed-failure rate is at most the issue's 0.1 % target on the "
+            f"{valid} valid problems (worst: "
+            + ", ".join(f"`{k}` {100 * r:.1f} %" for k, r in rates.items() if r > 0)
+            + ")."
+            if not above
+            else "- Above the issue's 0.1 % target: "
+            + ", ".join(f"`{k}` {100 * r:.1f} %" for k, r in above.items())
+            + f" of {valid} valid problems. None of them is silent."
+        )
+        if any(rates.values())
+        else f"- No typed failure on the {valid} valid problems.",
+        "- Problems refused by `reparameterize` violate Assumption A3.3 numerically: some "
+        "|P̄1(jω_k)| is below 1e−10 times the largest harmonic gain (a plant that rolls off "
+        "by more than ten decades across the harmonic set, or has a zero near jω_k), so that "
+        "mode is unobservable in double precision. The error names the harmonic to drop.",
+        "- Wide-span problems are solved but slow: an observer mode of a harmonic with tiny "
+        "|P̄1(jω_k)| decays at a rate that scales with |P̄1(jω_k)| (Kalman, H∞) or its square "
+        "(gradient), e.g. ~1e−17 for the gradient AFC at a span of 1e9; "
+        "`afcsynth.poles.observer_poles` computes such rates to 1e−6 relative where plain "
+        "eigenvalues get their sign wrong.",
         "- `place`, `kalman` and `gradient` make no robustness claim, so they carry no "
         "certificate; `afcsynth.certificate.certify_gain` certifies such a gain afterwards.",
         "",
