@@ -47,7 +47,7 @@ from afcsynth.plant import weight_matrices
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
-__all__ = ["SOLVER_TOL", "STRICTNESS", "hinf", "lmi_infimum"]
+__all__ = ["SOLVER_TOL", "STRICTNESS", "balance_weight", "hinf", "lmi_infimum"]
 
 SOLVER_TOL = 1e-8
 """Clarabel's primal/dual feasibility and gap tolerances used here."""
@@ -154,6 +154,8 @@ def _solve(
         m = aw.shape[0]
         aw, bw = aw / sc.omega, bw / sc.omega
         cw, dw = cw / sc.c, dw / sc.c
+        sw = balance_weight(bw, cw)  # x_w = S x_w': |B_w'| = |C_w'| per weight state
+        aw, bw, cw = aw * sw[None, :] / sw[:, None], bw / sw[:, None], cw * sw[None, :]
         if m:
             pw = cp.Variable((m, m), symmetric=True)
             cons.append(pw >> eps * np.eye(m))
@@ -226,6 +228,8 @@ def _solve(
         else:
             assert pw.value is not None
             pwv = (pw.value + pw.value.T) / 2
+            pwv = pwv / np.outer(sw, sw)  # P_w = S⁻¹ P_w' S⁻¹, back to the weight's states
+            pwv = (pwv + pwv.T) / 2
             zero = np.zeros((n, pwv.shape[0]))
             p_full = k * np.block([[pv, zero], [zero.T, pwv]])
     gain = gain_n * sc.omega / sc.c
@@ -242,6 +246,17 @@ def _solve(
         )
     margin = STRICTNESS if gamma_fixed is None else float(eps.value)
     return _Solution(Status.OPTIMAL, gamma, gain, p_full, cond, elapsed, iters, "optimal", margin)
+
+
+def balance_weight(bw: NDArray[np.float64], cw: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Diagonal s with |B_w,i|/s_i = |C_w,i|·s_i: a weight like β(s + 2ω)/(s + ω) realised
+    with B_w ~ βω, C_w = 1 (β ~ 1e−6 for a large interpolation bound) otherwise makes the
+    SDP badly scaled. Powers of two, so the change of coordinates is exact."""
+    b = np.abs(bw[:, 0])
+    c = np.linalg.norm(cw, axis=0)
+    ok = (b > 0) & (c > 0)
+    ratio = np.where(ok, b / np.where(ok, c, 1.0), 1.0)
+    return np.asarray(np.exp2(np.round(0.5 * np.log2(ratio))))
 
 
 def _infeasible(target: float, floor: float, why: str) -> InfeasibleBoundError:
@@ -307,10 +322,11 @@ def hinf(
     SynthesisError
         If the solver fails or returns an inaccurate or ill-conditioned point; ``status``
         says which (``optimal_inaccurate``, ``solver_error``, ``ill_conditioned``, …).
-        Without a weight, a failed SDP (any solver status but ``optimal``) is first
-        recovered by the closed form of the shifted LMI
+        A failed SDP (any solver status but ``optimal``) is first recovered soundly:
+        without a weight by the closed form of the shifted LMI
         (:func:`afcsynth.synthesis.hinf_fast`, decay > 0 or a bound needed), re-verified
-        in the asked formulation; the diagnostics then say so.
+        in the asked formulation; with a weight by the product bound ‖W‖∞‖K_L‖∞ of that
+        closed form (:mod:`afcsynth.synthesis.cascade`). The diagnostics then say so.
     """
     try:
         return _hinf_sdp(
@@ -318,12 +334,57 @@ def hinf(
             decay_tol=decay_tol,
         )  # fmt: skip
     except SynthesisError as exc:
-        if exc.status not in _RECOVERABLE or weight is not None:
+        if exc.status not in _RECOVERABLE:
             raise
+        if weight is not None:
+            return _weighted_fallback(model, decay, weight_matrices(weight), backoff, exc)
         if beta is None and not decay:
             raise
         failure = exc
     return _closed_form_fallback(model, beta, decay, formulation, backoff, failure)
+
+
+def _weighted_fallback(
+    model: DisturbanceModel,
+    decay: float | None,
+    w: tuple[NDArray[np.float64], ...],
+    backoff: float,
+    failure: SynthesisError,
+) -> GainDesign:
+    """Recover a failed weighted SDP by the product bound ‖W‖∞‖K_L‖∞ (synthesis.cascade).
+
+    K_L is the closed-form shifted design at the asked decay (or at 10⁻³ω_1 for α = 0,
+    which proves plain stability); its certificate and a small SDP on W alone give a
+    block-diagonal weighted certificate, re-verified independently.
+    """
+    from afcsynth.synthesis.cascade import cascade_certificate
+    from afcsynth.synthesis.fast import hinf_fast
+
+    alpha = positive("decay", decay or 0.0, allow_zero=True)
+    try:
+        fast = hinf_fast(model, decay=alpha or 1e-3 * model.basis.fundamental, backoff=backoff)
+        cert, bound = cascade_certificate(model, fast, (w[0], w[1], w[2], w[3]), alpha, backoff)
+    except SynthesisError as exc:
+        raise SynthesisError(
+            f"{failure} The product-bound fallback failed as well: {exc}", failure.status
+        ) from exc
+    d = fast.diagnostics
+    diag = Diagnostics(
+        status=d.status,
+        solver=f"closed form + product bound (Clarabel failed: {failure.status})",
+        solve_time=d.solve_time,
+        strictness=d.strictness,
+        message=(
+            f"the weighted SDP failed ({failure.status}); certified the product bound "
+            f"‖W‖∞‖K_L‖∞ < {bound:.8g} of the closed-form shifted design (more conservative "
+            "than the weighted optimum): " + d.message
+        ),
+        extra={**dict(d.extra), "gamma": bound, "sdp_failure": str(failure)},
+    )
+    params = {"beta": None, "decay": decay, "weight": [m.tolist() for m in w],
+              "formulation": "weighted", "backoff": backoff,
+              "fallback": "hinf_fast+cascade"}  # fmt: skip
+    return GainDesign(model, fast.L, "hinf", params, diag, cert)
 
 
 _RECOVERABLE = {
