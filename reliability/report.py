@@ -74,18 +74,24 @@ def render(norm_cases: int, problems: int, seed: int) -> str:
         "1e−2…1e2) with random periods and harmonic sets (1..N, odd only, or random; DC or "
         "not), and 1/β drawn between 1.1 and 3 times the interpolation bound. Methods: "
         + ", ".join(f"`{m}`" for m in METHODS)
-        + ". For every certified design the error dynamics must be stable and a simulated "
-        "sinusoid at K_L's peak frequency (exact matrix-exponential propagation, last 5 "
-        "periods of a long run) must show an L2 gain ≤ γ(1 + 1e−3).",
+        + " (`hinf_weighted`: minimise ‖W K_L‖∞ at decay 0.1ω_1 with W(s) = β(s + 2ω_N)/"
+        "(s + ω_N); `refine`: 3 rounds on a 50-point grid from the `hinf_fast` design). For "
+        "every certified design the error dynamics must be stable and a simulated sinusoid "
+        "at the peak frequency of the certified system (K_L, or W·K_L) — exact "
+        "matrix-exponential propagation, last 5 periods of a long run — must show an L2 gain "
+        "≤ γ(1 + 1e−3). *By a fallback*: the SDP failed and the design was recovered soundly "
+        "(closed form of the shifted LMI; for the weighted LMI the product bound "
+        "‖W‖∞‖K_L‖∞ of that closed form), then verified like any other.",
         "",
-        "| method | designs | certified | certificate failed | typed failures |",
-        "| --- | --- | --- | --- | --- |",
+        "| method | designs | certified | of which by a fallback | certificate failed | "
+        "typed failures |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
     for name in METHODS:
         typed = sum(v for k, v in synth.typed_failures.items() if k.startswith(f"{name}:"))
         lines.append(
             f"| `{name}` | {synth.designs[name]} | {synth.certified[name]} | "
-            f"{synth.uncertified[name]} | {typed} |"
+            f"{synth.fallbacks[name]} | {synth.uncertified[name]} | {typed} |"
         )
     lines += [
         "",

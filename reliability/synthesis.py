@@ -31,14 +31,29 @@ __all__ = [
     "sinusoid_gain",
 ]
 
+
+def _weight(model: afc.DisturbanceModel, beta: float) -> tuple[list[float], list[float]]:
+    """W(s) = β(s + 2ω_N)/(s + ω_N): a plant error twice as large at low frequency."""
+    w = float(np.max(model.basis.frequencies))
+    return [beta, 2 * beta * w], [1.0, w]
+
+
 METHODS: dict[str, Callable[[afc.DisturbanceModel, float], syn.GainDesign]] = {
     "hinf_fast": lambda m, b: syn.hinf_fast(m, beta=b),
     "hinf_shifted": lambda m, b: syn.hinf(m, beta=b),
     "hinf_unshifted": lambda m, b: syn.hinf(m, beta=b, formulation="unshifted"),
+    "hinf_weighted": lambda m, b: syn.hinf(
+        m, weight=_weight(m, b), decay=0.1 * m.basis.fundamental
+    ),
+    "refine": lambda m, b: syn.refine(
+        m, b, start=syn.hinf_fast(m, beta=b), max_rounds=3, grid_points=50
+    ),
     "place": lambda m, b: syn.place(m),
     "kalman": lambda m, b: syn.kalman(m, 1.0, 1e-2),
     "gradient": lambda m, b: syn.best_gradient_gamma(m),
 }
+"""The campaign's methods: every synthesis route of afcsynth.synthesis (refine with a
+shortened search, 3 rounds on a 50-point grid, to keep 10³ problems within minutes)."""
 
 
 @dataclass
@@ -49,6 +64,7 @@ class SynthesisCampaign:
     invalid_problems: Counter[str] = field(default_factory=Counter)
     designs: Counter[str] = field(default_factory=Counter)
     certified: Counter[str] = field(default_factory=Counter)
+    fallbacks: Counter[str] = field(default_factory=Counter)  # certified via a sound fallback
     uncertified: Counter[str] = field(default_factory=Counter)  # certificate present, check failed
     typed_failures: Counter[str] = field(default_factory=Counter)
     silent_failures: list[str] = field(default_factory=list)
@@ -59,16 +75,34 @@ class SynthesisCampaign:
     failures: list[str] = field(default_factory=list)  # typed failures, with their message
 
 
+def _claim_system(design: syn.GainDesign) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C) of the system whose norm the certificate bounds: K_L, or W·K_L."""
+    cert = design.certificate
+    a, b, c = design.A_L, design.L, design.model.F_d
+    if cert is None or cert.formulation != "weighted" or cert.weight is None:
+        return a, b, c
+    aw, bw, cw, dw = (np.asarray(x, dtype=float) for x in cert.weight)
+    n, m = a.shape[0], aw.shape[0]
+    return (
+        np.block([[a, np.zeros((n, m))], [bw.reshape(m, 1) @ c, aw.reshape(m, m)]]),
+        np.vstack([b, np.zeros((m, 1))]),
+        np.hstack([dw.reshape(1, 1) @ c, cw.reshape(1, m)]),
+    )
+
+
 def sinusoid_gain(design: syn.GainDesign, w: float) -> float:
-    """L2 gain of K_L for u = sin(ωt) from rest, over the last 5 periods of a long run.
+    """L2 gain of K_L (or W·K_L for a weighted certificate) for u = sin(ωt) from rest,
+    over the last 5 periods of a long run.
 
     Exact zero-order-free propagation: the loop is augmented with the sinusoid's
     generator and stepped with one matrix exponential.
     """
-    a, b, c = design.A_L, design.L, design.model.F_d
+    a, b, c = _claim_system(design)
     n = a.shape[0]
     w = max(w, 1e-3 * design.model.basis.fundamental)
-    decay = max(-design.spectral_abscissa, 1e-6)
+    n0 = design.model.size  # the weight's states follow the observer's
+    weight_abscissa = float(np.max(np.linalg.eigvals(a[n0:, n0:]).real, initial=-np.inf))
+    decay = max(min(-design.spectral_abscissa, -weight_abscissa), 1e-6)
     period = 2 * np.pi / w
     t_end = max(30.0 / decay, 20 * period)
     steps_per_period = 64
@@ -148,7 +182,10 @@ def run_synthesis_campaign(
                 continue
             out.certified[name] += 1
             gamma = design.certificate.gamma
-            value, peak = afc.hinf_norm(design.K_L)
+            if design.parameters.get("fallback"):
+                out.fallbacks[name] += 1
+            a, b, c = _claim_system(design)
+            value, peak = afc.hinf_norm((a, b, c, np.zeros((1, 1))))
             gain = sinusoid_gain(design, peak)
             out.worst_gain_ratio = max(out.worst_gain_ratio, gain / gamma)
             if gain > gamma * (1 + 1e-3) or value >= gamma:

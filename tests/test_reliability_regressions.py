@@ -7,12 +7,15 @@ passes ``verify_certificate`` and whose claim an independent norm computation co
 
 from __future__ import annotations
 
+import control
 import numpy as np
 import pytest
 from scipy import signal
 
 import afcsynth as afc
-from reliability.synthesis import METHODS, campaign_case
+from afcsynth.plant import weight_matrices
+from afcsynth.synthesis.cascade import weight_bound
+from reliability.synthesis import METHODS, _weight, campaign_case
 
 CASES = [
     # the check formed A_L = A_d − L_dC_d first: rounding ~u|P||L_d||C_d| hid the margin
@@ -84,3 +87,54 @@ def test_modal_placement_agrees_with_scipy_and_solves_the_wide_span_case() -> No
     # case 362: place_poles missed the poles by 2.6e−6 (relative); the closed form does not
     d = afc.synthesis.place(_campaign_model(362))
     assert d.diagnostics.extra["max_relative_pole_error"] < 1e-8
+
+
+@pytest.mark.parametrize("case", [4, 14])
+def test_once_failing_weighted_case_is_certified(case: int) -> None:
+    """Case 4: Clarabel failed on the weighted LMI; case 14: it called it infeasible
+    (the weight's states were badly scaled: B_w ~ βω_N, C_w = 1)."""
+    plant, basis, ratio = campaign_case(20261213, case)
+    model = afc.reparameterize(plant, basis)
+    beta = 1.0 / (ratio * model.interpolation_bound)
+    design = METHODS["hinf_weighted"](model, beta)
+    assert design.certified
+    cert = design.certificate
+    assert cert is not None and cert.formulation == "weighted"
+    wk = afc.hinf_norm(control.series(design.K_L, control.tf(*_weight(model, beta))))[0]
+    assert wk < cert.gamma  # an independent computation agrees with the claim
+    assert design.spectral_abscissa < -cert.alpha
+
+
+def test_product_bound_fallback_certifies_the_product_of_the_norms() -> None:
+    """The cascade certificate diag(γ₂P₁, P₂/γ₁) proves ‖W K_L‖∞ < γ₁γ₂ (case 4)."""
+    plant, basis, ratio = campaign_case(20261213, 4)
+    model = afc.reparameterize(plant, basis)
+    beta = 1.0 / (ratio * model.interpolation_bound)
+    design = METHODS["hinf_weighted"](model, beta)
+    assert design.parameters["fallback"] == "hinf_fast+cascade"
+    assert "product bound" in design.diagnostics.message
+    w_norm = 2 * beta  # |W(0)| = 2β is the peak of β(s + 2ω)/(s + ω)
+    k_norm = afc.hinf_norm(design.K_L)[0]
+    assert design.certificate is not None
+    assert design.certificate.gamma >= w_norm * k_norm
+    # exactly γ₁γ₂: the closed-form design's shifted bound times ‖W‖∞ backed off by 1 %
+    g1 = afc.synthesis.hinf_fast(model, decay=0.1 * model.basis.fundamental).certificate
+    assert g1 is not None
+    assert design.certificate.gamma == pytest.approx(g1.gamma * w_norm * 1.01, rel=1e-9)
+
+
+def test_weight_bound_on_a_badly_scaled_weight() -> None:
+    """β(s + 100)/(s + 50) with β = 1e−6: realised with B_w = 5e−5, C_w = 1."""
+    weight = weight_matrices(([1e-6, 1e-4], [1.0, 50.0]))
+    g2, p2 = weight_bound(weight, 1e-2)
+    assert g2 == pytest.approx(2.02e-6, rel=1e-9)
+    aw, bw, cw, dw = weight
+    brl = np.block(
+        [
+            [aw.T @ p2 + p2 @ aw, p2 @ bw, cw.T],
+            [bw.T @ p2, -g2 * np.eye(1), dw.T],
+            [cw, dw, -g2 * np.eye(1)],
+        ]
+    )
+    assert np.min(np.linalg.eigvalsh(p2)) > 0
+    assert np.max(np.linalg.eigvalsh(brl)) < 0
