@@ -7,11 +7,11 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import solve_continuous_are
+from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
 
 from afcsynth._checks import positive, readonly
 from afcsynth.errors import DimensionError, SynthesisError
-from afcsynth.poles import observer_poles
+from afcsynth.poles import modal_form, observer_poles
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
@@ -79,6 +79,46 @@ def _balancing(model: DisturbanceModel, q: NDArray[np.float64], r: float) -> NDA
     return np.asarray((qd * r / c2) ** 0.25)
 
 
+def _residual(
+    a: NDArray[np.float64],
+    c: NDArray[np.float64],
+    q: NDArray[np.float64],
+    r: float,
+    sig: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], float]:
+    """AΣ + ΣAᵀ − ΣCᵀCΣ/r + Q and its size relative to the terms that form it."""
+    sc = sig @ c.T
+    res = a @ sig + sig @ a.T - sc @ sc.T / r + q
+    scale = 2 * np.linalg.norm(a) * np.linalg.norm(sig) + np.linalg.norm(sc) ** 2 / r
+    return res, float(np.linalg.norm(res) / (scale + np.linalg.norm(q)))
+
+
+def _refine(
+    a: NDArray[np.float64],
+    c: NDArray[np.float64],
+    q: NDArray[np.float64],
+    r: float,
+    sig: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], float]:
+    """Newton (Kleinman) refinement steps: (A − ΣCᵀC/r)Δ + Δ(…)ᵀ = −residual, kept while
+    the relative residual falls (at most three)."""
+    res, rel = _residual(a, c, q, r, sig)
+    for _ in range(3):
+        if rel <= RICCATI_RTOL * 1e-3:
+            break
+        a_cl = a - sig @ c.T @ c / r
+        try:
+            delta = solve_continuous_lyapunov(a_cl, -res)
+        except (np.linalg.LinAlgError, ValueError):
+            break
+        new = sig + (delta + delta.T) / 2
+        new_res, new_rel = _residual(a, c, q, r, new)
+        if not new_rel < rel:
+            break
+        sig, res, rel = new, new_res, new_rel
+    return sig, rel
+
+
 def kalman(
     model: DisturbanceModel,
     process_noise: float | Sequence[float] | NDArray[np.float64] = 1.0,
@@ -107,29 +147,128 @@ def kalman(
         raise SynthesisError(
             f"the Kalman Riccati equation has no solution: {exc}", Status.SOLVER_ERROR.value
         ) from exc
-    sig = (sig + sig.T) / 2
+    sig, rel = _refine(a, c, qs, r, (sig + sig.T) / 2)
     sc = sig @ c.T
-    residual = a @ sig + sig @ a.T - sc @ sc.T / r + qs
-    scale = 2 * np.linalg.norm(a) * np.linalg.norm(sig) + np.linalg.norm(sc) ** 2 / r
-    rel = float(np.linalg.norm(residual) / (scale + np.linalg.norm(qs)))
     gain = t[:, None] * sc / r  # L_d = Σ C_dᵀ/r with Σ = T Σ' T
     sigma = sig * np.outer(t, t)
     abscissa = float(np.max(observer_poles(model, gain).real))
-    if rel > RICCATI_RTOL or not abscissa < 0:
+    params = {"process_noise": q.tolist(), "measurement_noise": r}
+    if rel <= RICCATI_RTOL and abscissa < 0:
+        diag = Diagnostics(
+            status=Status.CLOSED_FORM,
+            solver="scipy.linalg.solve_continuous_are",
+            solve_time=time.perf_counter() - start,
+            message=f"Riccati residual {rel:.1e} (relative)",
+            extra={"riccati_residual": rel, "covariance": sigma.tolist()},
+        )
+        return GainDesign(model, readonly(gain), "kalman", params, diag)
+    why = (
+        f"the Riccati solution is not accurate enough to trust (relative residual {rel:.1e}, "
+        f"limit {RICCATI_RTOL:.0e}; spectral abscissa of A_d − L_dC_d {abscissa:.3g})"
+    )
+    weights = _modal_weights(model, q)
+    if weights is None:
         raise SynthesisError(
-            f"the Riccati solution is not accurate enough to trust: relative residual "
-            f"{rel:.1e} (limit {RICCATI_RTOL:.0e}), spectral abscissa of A_d − L_dC_d "
-            f"{abscissa:.3g}. The Kalman poles are too close to the harmonic frequencies for "
-            "double precision (|P̄1(jω_k)|²·Q/R tiny against ω_k): raise the process noise "
-            "of the weak harmonics or use hinf_fast.",
+            f"{why}, and Q couples the harmonics, so the spectral-factor route does not "
+            "apply. The Kalman poles are too close to the harmonic frequencies for double "
+            "precision (|P̄1(jω_k)|²·Q/R tiny against ω_k): raise the process noise of the "
+            "weak harmonics or use hinf_fast.",
+            Status.ILL_CONDITIONED.value,
+        )
+    return _spectral_kalman(model, weights, r, a, c, qs, params, why, start)
+
+
+def _modal_weights(model: DisturbanceModel, q: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """diag(VᴴQV) when Q is constant on every cos/sin pair and diagonal, else None."""
+    v, _ = modal_form(model)
+    qt = np.conj(v).T @ q @ v
+    d = np.real(np.diag(qt))
+    if np.max(np.abs(qt - np.diag(np.diag(qt)))) > 1e-14 * float(np.max(np.abs(d))):
+        return None
+    return np.asarray(d)
+
+
+def _spectral_root(rho: NDArray[np.float64], lam: NDArray[np.complex128], s0: complex) -> complex:
+    """Newton on δ²Φ(λ_w + δ) = δ² − ρ_w − δ²Σ_{i≠w} ρ_i/(λ_w − λ_i + δ)² about the λ_w
+    nearest s0 (Φ(s) = 1 − Σ_i ρ_i/(s − λ_i)², the spectral factor equation)."""
+    w = int(np.argmin(np.abs(lam - s0)))
+    d = np.delete(lam[w] - lam, w)
+    ri = np.delete(rho, w)
+    delta = s0 - lam[w]
+    for _ in range(60):
+        q = d + delta
+        if np.any(q == 0):
+            break
+        s2 = np.sum(ri / q**2)
+        h = delta * delta * (1.0 - s2) - rho[w]
+        dh = 2.0 * delta * (1.0 - s2) + 2.0 * delta * delta * np.sum(ri / q**3)
+        if dh == 0 or not np.isfinite(dh):
+            break
+        step = h / dh
+        delta = delta - step
+        if abs(step) <= 4e-16 * abs(delta):
+            break
+    return complex(lam[w] + delta)
+
+
+def _spectral_kalman(
+    model: DisturbanceModel,
+    weights: NDArray[np.float64],
+    r: float,
+    a: NDArray[np.float64],
+    c: NDArray[np.float64],
+    qs: NDArray[np.float64],
+    params: dict[str, object],
+    why: str,
+    start: float,
+) -> GainDesign:
+    """The Kalman gain as the observer gain placing the stable spectral-factor roots.
+
+    For a single output the Kalman poles are the stable roots of the return-difference
+    equation Φ(s) = 1 + C(sI − A)⁻¹Q(−sI − Aᵀ)⁻¹Cᵀ/r = 0 (Kwakernaak–Sivan), which for
+    the skew-symmetric A_d and a per-harmonic Q is Φ(s) = 1 − Σ_i ρ_i/(s − λ_i)², ρ_i =
+    q̃_i|c̃_i|²/r in the modal coordinates; and a single-output observer gain is fixed by
+    its poles. The roots start from the balanced Hamiltonian's stable eigenvalues and are
+    polished by Newton in the offset from the nearest λ_i (no Riccati solution needed), so
+    poles within 1e−9ω_k of the axis are resolved; the gain is the modal closed form of
+    :func:`afcsynth.synthesis.eigen.place`.
+    """
+    from afcsynth.synthesis.eigen import PLACE_RTOL, _modal_gain
+
+    v, lam = modal_form(model)
+    ct = (model.C_d @ v)[0]
+    rho = weights * np.abs(ct) ** 2 / r
+    n = model.size
+    ham = np.block([[a.T, -(c.T @ c) / r], [-qs, -a]])
+    eig = np.linalg.eigvals(ham)
+    guess = eig[np.argsort(eig.real)][:n]
+    roots = np.array([_spectral_root(rho, lam, complex(g)) for g in guess])
+    roots = np.where(roots.real < 0, roots, -np.conj(roots))  # the stable one of ±pair
+    gap = np.abs(roots[:, None] - roots[None, :]) / np.maximum(1.0, np.abs(roots))[:, None]
+    np.fill_diagonal(gap, np.inf)
+    if not np.min(gap, initial=np.inf) > 1e-9 or not np.all(roots.real < 0):
+        raise SynthesisError(
+            f"{why}; the spectral-factor route did not find {n} distinct stable roots. "
+            "The Kalman poles are too close to the harmonic frequencies for double precision: "
+            "raise the process noise of the weak harmonics or use hinf_fast.",
+            Status.ILL_CONDITIONED.value,
+        )
+    roots = 0.5 * (roots + np.conj(roots[np.argmin(np.abs(roots[:, None] - np.conj(roots)), 1)]))
+    gain = _modal_gain(model, roots)
+    achieved = observer_poles(model, gain)
+    dist = np.abs(achieved[:, None] - roots[None, :]) / np.maximum(1.0, np.abs(roots))[None, :]
+    err = float(max(np.max(np.min(dist, axis=0)), np.max(np.min(dist, axis=1))))
+    if err > PLACE_RTOL or not np.max(achieved.real) < 0:
+        raise SynthesisError(
+            f"{why}; the spectral-factor gain misses its poles by {err:.1e} (relative).",
             Status.ILL_CONDITIONED.value,
         )
     diag = Diagnostics(
         status=Status.CLOSED_FORM,
-        solver="scipy.linalg.solve_continuous_are",
+        solver="spectral factorisation (Newton on the return-difference equation) + modal gain",
         solve_time=time.perf_counter() - start,
-        message=f"Riccati residual {rel:.1e} (relative)",
-        extra={"riccati_residual": rel, "covariance": sigma.tolist()},
+        message=f"{why}: the gain places the stable spectral-factor roots instead "
+        f"(largest relative pole error {err:.1e})",
+        extra={"spectral_roots": [[z.real, z.imag] for z in roots], "pole_error": err},
     )
-    params = {"process_noise": q.tolist(), "measurement_noise": r}
     return GainDesign(model, readonly(gain), "kalman", params, diag)
