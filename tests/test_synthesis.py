@@ -240,11 +240,13 @@ def test_every_certificate_the_synthesis_produces_verifies() -> None:
 
 
 def test_hinf_fast_refuses_a_margin_below_rounding() -> None:
-    """At N = 200 a decay above the harmonic spacing leaves P's margin below rounding."""
-    m = _model(200)
+    """At N = 60 a decay above the harmonic spacing leaves P's margin below rounding
+    (sound back-offs are tried first and named in the message)."""
+    m = _model(60)
     with pytest.raises(afc.SynthesisError, match=r"rounding|check") as info:
         syn.hinf_fast(m, decay=1.0)
     assert info.value.status in ("ill_conditioned", "uncertified")
+    assert "backoff raised" in str(info.value)
     assert syn.hinf_fast(m, decay=0.05).certified
 
 

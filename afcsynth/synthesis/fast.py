@@ -251,6 +251,7 @@ def hinf_fast(
     design = None if target is None else (target / (1.0 + bo) if beta is not None else target)
     notes: list[str] = []
     last_ratio = 0.0
+    last_depth = 0.0  # LMI margin / rounding bound at the last failed check
     for attempt in range(_MAX_RECOVERIES):
         last = attempt == _MAX_RECOVERIES - 1
         try:
@@ -295,7 +296,9 @@ def hinf_fast(
             assert report is not None
             if report.valid:
                 return out
-            if last or not _back_off(decay, design) or not _rounding_failure(report):
+            depth = _lmi_depth(report)
+            stalled = last_depth > 0 and depth < 2.0 * last_depth
+            if last or stalled or not _back_off(decay, design) or not _rounding_failure(report):
                 raise SynthesisError(
                     f"the closed-form certificate does not pass the independent check "
                     f"({report.first_failure}"
@@ -304,6 +307,7 @@ def hinf_fast(
                     "or use hinf (SDP) for this problem.",
                     Status.UNCERTIFIED.value,
                 )
+            last_depth = depth
             why = f"certificate check: {report.first_failure}"
         # Sound recovery: a smaller decay (or a larger bound) only weakens the claim.
         if design is None:
@@ -318,6 +322,12 @@ def hinf_fast(
 def _back_off(decay: float | None, design: float | None) -> bool:
     """Whether a sound recovery exists: a free bound (decay mode) or a free decay (β mode)."""
     return design is None or decay is None
+
+
+def _lmi_depth(report: CertificateReport) -> float:
+    """How far the LMI's floating margin reaches past its rounding bound (> 0, < 1 fails)."""
+    lam, shift = report.margins.get("lambda_max_lmi", 0.0), report.margins.get("shift_lmi", 0.0)
+    return float(-lam / shift) if shift > 0 and lam < 0 else 0.0
 
 
 def _rounding_failure(report: CertificateReport) -> bool:
