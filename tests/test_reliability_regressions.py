@@ -89,10 +89,11 @@ def test_modal_placement_agrees_with_scipy_and_solves_the_wide_span_case() -> No
     assert d.diagnostics.extra["max_relative_pole_error"] < 1e-8
 
 
-@pytest.mark.parametrize("case", [4, 14])
+@pytest.mark.parametrize("case", [4, 14, 108])
 def test_once_failing_weighted_case_is_certified(case: int) -> None:
     """Case 4: Clarabel failed on the weighted LMI; case 14: it called it infeasible
-    (the weight's states were badly scaled: B_w ~ βω_N, C_w = 1)."""
+    (the weight's states were badly scaled: B_w ~ βω_N, C_w = 1); case 108: an optimal
+    point with cond(P) = 2.6e12, refused, is now recovered by the product bound."""
     plant, basis, ratio = campaign_case(20261213, case)
     model = afc.reparameterize(plant, basis)
     beta = 1.0 / (ratio * model.interpolation_bound)

@@ -322,7 +322,8 @@ def hinf(
     SynthesisError
         If the solver fails or returns an inaccurate or ill-conditioned point; ``status``
         says which (``optimal_inaccurate``, ``solver_error``, ``ill_conditioned``, …).
-        A failed SDP (any solver status but ``optimal``) is first recovered soundly:
+        A failed SDP (any solver status but ``optimal``, or an optimal P too ill-conditioned
+        to trust L = P⁻¹Y) is first recovered soundly:
         without a weight by the closed form of the shifted LMI
         (:func:`afcsynth.synthesis.hinf_fast`, decay > 0 or a bound needed), re-verified
         in the asked formulation; with a weight by the product bound ‖W‖∞‖K_L‖∞ of that
@@ -393,6 +394,7 @@ _RECOVERABLE = {
     Status.INFEASIBLE.value,  # the LMIs here are always feasible for γ large enough
     Status.INFEASIBLE_INACCURATE.value,
     Status.USER_LIMIT.value,
+    Status.ILL_CONDITIONED.value,  # cond(P) too large to trust L = P⁻¹Y
 }
 """Solver outcomes after which :func:`hinf` tries the closed form of the shifted LMI."""
 
