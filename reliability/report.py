@@ -133,6 +133,19 @@ def render(norm_cases: int, problems: int, seed: int) -> str:
         )
         if any(rates.values())
         else f"- No typed failure on the {valid} valid problems.",
+        *[
+            f"- `{name}` reached {synth.fallbacks[name]} of its {synth.certified[name]} "
+            "certified designs through a fallback (the SDP failed or its P was too "
+            "ill-conditioned): sound "
+            "and verified, but more conservative than the SDP's optimum"
+            + (
+                " (the product bound ‖W‖∞‖K_L‖∞ in place of ‖W K_L‖∞)."
+                if name == "hinf_weighted"
+                else " (the shifted LMI's decay)."
+            )
+            for name in METHODS
+            if synth.fallbacks[name]
+        ],
         "- Problems refused by `reparameterize` violate Assumption A3.3 numerically: some "
         "|P̄1(jω_k)| is below 1e−10 times the largest harmonic gain (a plant that rolls off "
         "by more than ten decades across the harmonic set, or has a zero near jω_k), so that "
