@@ -21,13 +21,15 @@ spectrum.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from afcsynth.reparam import DisturbanceModel
 
-__all__ = ["modal_form", "observer_poles"]
+__all__ = ["modal_form", "newton_near_pole", "observer_poles"]
 
 _NEWTON_STEPS = 40
 
@@ -52,19 +54,24 @@ def modal_form(
     return v, lam
 
 
-def _polish(a: NDArray[np.complex128], lam: NDArray[np.complex128], s0: complex) -> complex:
-    """Newton on h(δ) about the λ_w nearest s0; returns the polished root (or s0)."""
+Residual = Callable[[complex, NDArray[np.complex128], Any, NDArray[Any]], tuple[complex, complex]]
+"""(δ, d = λ_w − λ_i (i ≠ w), the weight at w, the weights at i ≠ w) ↦ (h(δ), h'(δ))."""
+
+
+def newton_near_pole(
+    residual: Residual, weights: NDArray[Any], lam: NDArray[np.complex128], s0: complex
+) -> complex:
+    """A root of a secular-type equation, by Newton in the offset δ = s − λ_w from the λ_w
+    nearest the start s0 (the small offset is never formed as a difference of large
+    numbers). Returns s0 itself when an iterate is not finite or hits a pole."""
     w = int(np.argmin(np.abs(lam - s0)))
     d = np.delete(lam[w] - lam, w)
-    aw = a[w]
-    ai = np.delete(a, w)
+    ww, wi = weights[w], np.delete(weights, w)
     delta = s0 - lam[w]
     for _ in range(_NEWTON_STEPS):
-        q = d + delta
-        if np.any(q == 0):
+        if np.any(d + delta == 0):
             return s0
-        h = delta + aw + delta * np.sum(ai / q)
-        dh = 1.0 + np.sum(ai * d / (q * q))
+        h, dh = residual(delta, d, ww, wi)
         if dh == 0 or not np.isfinite(dh):
             return s0
         step = h / dh
@@ -73,6 +80,14 @@ def _polish(a: NDArray[np.complex128], lam: NDArray[np.complex128], s0: complex)
             break
     root = complex(lam[w] + delta)
     return root if math.isfinite(root.real) and math.isfinite(root.imag) else s0
+
+
+def _secular(
+    delta: complex, d: NDArray[np.complex128], aw: complex, ai: NDArray[np.complex128]
+) -> tuple[complex, complex]:
+    """h(δ) = δ + a_w + δΣ a_i/(d_i + δ) and h'(δ) = 1 + Σ a_i d_i/(d_i + δ)²."""
+    q = d + delta
+    return delta + aw + delta * np.sum(ai / q), 1.0 + np.sum(ai * d / (q * q))
 
 
 def observer_poles(model: DisturbanceModel, L: NDArray[np.float64]) -> NDArray[np.complex128]:
@@ -86,7 +101,7 @@ def observer_poles(model: DisturbanceModel, L: NDArray[np.float64]) -> NDArray[n
     guess = np.asarray(np.linalg.eigvals(model.A_d - gain @ model.C_d), dtype=complex)
     v, lam = modal_form(model)
     a = (model.C_d @ v)[0] * (np.conj(v).T @ gain)[:, 0]
-    polished = np.array([_polish(a, lam, complex(s)) for s in guess])
+    polished = np.array([newton_near_pole(_secular, a, lam, complex(s)) for s in guess])
     scale = np.maximum(1.0, np.abs(polished))
     gap = np.abs(polished[:, None] - polished[None, :]) / scale[:, None]
     np.fill_diagonal(gap, np.inf)

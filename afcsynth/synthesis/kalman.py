@@ -11,7 +11,7 @@ from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
 
 from afcsynth._checks import positive, readonly
 from afcsynth.errors import DimensionError, SynthesisError
-from afcsynth.poles import modal_form, observer_poles
+from afcsynth.poles import modal_form, newton_near_pole, observer_poles
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis.design import Diagnostics, GainDesign, Status
 
@@ -188,27 +188,17 @@ def _modal_weights(model: DisturbanceModel, q: NDArray[np.float64]) -> NDArray[n
     return np.asarray(d)
 
 
-def _spectral_root(rho: NDArray[np.float64], lam: NDArray[np.complex128], s0: complex) -> complex:
-    """Newton on δ²Φ(λ_w + δ) = δ² − ρ_w − δ²Σ_{i≠w} ρ_i/(λ_w − λ_i + δ)² about the λ_w
-    nearest s0 (Φ(s) = 1 − Σ_i ρ_i/(s − λ_i)², the spectral factor equation)."""
-    w = int(np.argmin(np.abs(lam - s0)))
-    d = np.delete(lam[w] - lam, w)
-    ri = np.delete(rho, w)
-    delta = s0 - lam[w]
-    for _ in range(60):
-        q = d + delta
-        if np.any(q == 0):
-            break
-        s2 = np.sum(ri / q**2)
-        h = delta * delta * (1.0 - s2) - rho[w]
-        dh = 2.0 * delta * (1.0 - s2) + 2.0 * delta * delta * np.sum(ri / q**3)
-        if dh == 0 or not np.isfinite(dh):
-            break
-        step = h / dh
-        delta = delta - step
-        if abs(step) <= 4e-16 * abs(delta):
-            break
-    return complex(lam[w] + delta)
+def _spectral(
+    delta: complex, d: NDArray[np.complex128], rw: float, ri: NDArray[np.float64]
+) -> tuple[complex, complex]:
+    """δ²Φ(λ_w + δ) = δ²(1 − Σ_{i≠w} ρ_i/(d_i + δ)²) − ρ_w and its derivative, with
+    Φ(s) = 1 − Σ_i ρ_i/(s − λ_i)² the spectral factor equation."""
+    q = d + delta
+    s2 = np.sum(ri / q**2)
+    return (
+        delta * delta * (1.0 - s2) - rw,
+        2.0 * delta * (1.0 - s2) + 2.0 * delta * delta * np.sum(ri / q**3),
+    )
 
 
 def _spectral_kalman(
@@ -230,10 +220,10 @@ def _spectral_kalman(
     q̃_i|c̃_i|²/r in the modal coordinates; and a single-output observer gain is fixed by
     its poles. The roots start from the balanced Hamiltonian's stable eigenvalues and are
     polished by Newton in the offset from the nearest λ_i (no Riccati solution needed), so
-    poles within 1e−9ω_k of the axis are resolved; the gain is the modal closed form of
-    :func:`afcsynth.synthesis.eigen.place`.
+    poles within 1e−9ω_k of the axis are resolved; the gain is
+    :func:`afcsynth.synthesis.eigen.place` of those roots.
     """
-    from afcsynth.synthesis.eigen import PLACE_RTOL, _modal_gain
+    from afcsynth.synthesis.eigen import place
 
     v, lam = modal_form(model)
     ct = (model.C_d @ v)[0]
@@ -242,7 +232,7 @@ def _spectral_kalman(
     ham = np.block([[a.T, -(c.T @ c) / r], [-qs, -a]])
     eig = np.linalg.eigvals(ham)
     guess = eig[np.argsort(eig.real)][:n]
-    roots = np.array([_spectral_root(rho, lam, complex(g)) for g in guess])
+    roots = np.array([newton_near_pole(_spectral, rho, lam, complex(g)) for g in guess])
     roots = np.where(roots.real < 0, roots, -np.conj(roots))  # the stable one of ±pair
     gap = np.abs(roots[:, None] - roots[None, :]) / np.maximum(1.0, np.abs(roots))[:, None]
     np.fill_diagonal(gap, np.inf)
@@ -254,18 +244,17 @@ def _spectral_kalman(
             Status.ILL_CONDITIONED.value,
         )
     roots = 0.5 * (roots + np.conj(roots[np.argmin(np.abs(roots[:, None] - np.conj(roots)), 1)]))
-    gain = _modal_gain(model, roots)
-    achieved = observer_poles(model, gain)
-    dist = np.abs(achieved[:, None] - roots[None, :]) / np.maximum(1.0, np.abs(roots))[None, :]
-    err = float(max(np.max(np.min(dist, axis=0)), np.max(np.min(dist, axis=1))))
-    if err > PLACE_RTOL or not np.max(achieved.real) < 0:
+    try:
+        placed = place(model, roots)  # the same modal gain and achieved-pole check
+    except SynthesisError as exc:
         raise SynthesisError(
-            f"{why}; the spectral-factor gain misses its poles by {err:.1e} (relative).",
-            Status.ILL_CONDITIONED.value,
-        )
+            f"{why}; placing the spectral-factor roots failed: {exc}", exc.status
+        ) from exc
+    gain = placed.L
+    err = placed.diagnostics.extra["max_relative_pole_error"]
     diag = Diagnostics(
         status=Status.CLOSED_FORM,
-        solver="spectral factorisation (Newton on the return-difference equation) + modal gain",
+        solver="spectral factorisation (Newton on the return-difference equation) + place",
         solve_time=time.perf_counter() - start,
         message=f"{why}: the gain places the stable spectral-factor roots instead "
         f"(largest relative pole error {err:.1e})",
