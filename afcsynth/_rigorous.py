@@ -224,15 +224,7 @@ def response_error(
 def cd_error(model: DisturbanceModel) -> NDArray[np.float64]:
     """Entrywise bound on |C_d(exact) − C_d(computed)|, the row layout of (4.19)."""
     e = response_error(model.plant, np.asarray(model.basis.frequencies), np.asarray(model.p1))
-    basis = model.basis
-    row = np.empty(basis.size)
-    off = 0
-    if basis.dc:
-        row[0] = e[0]
-        off = 1
-    row[off::2] = e[off:]
-    row[off + 1 :: 2] = e[off:]
-    return row.reshape(1, -1)
+    return model.basis.per_state(e).reshape(1, -1)
 
 
 def absf(x: NDArray[Any]) -> NDArray[np.float64]:

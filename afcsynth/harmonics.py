@@ -144,6 +144,20 @@ class HarmonicBasis:
         """Harmonic numbers k of :attr:`frequencies` (0 for the DC term)."""
         return ((0,) if self.dc else ()) + self.harmonics
 
+    def per_state(self, values: ArrayLike) -> NDArray[np.float64]:
+        """One value per harmonic (DC first, in :attr:`orders`) repeated on its states:
+        once for the DC term, on both the cos and sin state of every harmonic."""
+        v = np.asarray(values, dtype=float).reshape(-1)
+        return np.repeat(v, [1] * int(self.dc) + [2] * len(self.harmonics))
+
+    def pair_mean(self, values: ArrayLike) -> NDArray[np.float64]:
+        """Per-state values with each harmonic's (cos, sin) pair replaced by its mean, so
+        diag(result) is constant on every 2×2 block and commutes with A_d."""
+        v = np.asarray(values, dtype=float).reshape(-1)
+        off = int(self.dc)
+        head = v[:off]
+        return self.per_state(np.concatenate([head, 0.5 * (v[off::2] + v[off + 1 :: 2])]))
+
     # ------------------------------------------------------------------ regressor
     def _trig(self, angle: NDArray[np.float64]) -> NDArray[np.float64]:
         """Stack [1, cos, sin, …] for the angle arrays ``angle[..., k]``."""

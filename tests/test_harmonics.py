@@ -83,3 +83,11 @@ def test_bad_harmonic_sets_are_refused(
 def test_errors_are_value_errors() -> None:
     with pytest.raises(ValueError):
         afc.HarmonicBasis(-1.0, 1)
+
+
+def test_per_state_and_pair_mean_follow_the_state_layout() -> None:
+    b = afc.HarmonicBasis(10.0, [1, 3], dc=True)  # states: DC, cos ω1, sin ω1, cos 3ω1, sin 3ω1
+    assert b.per_state([5.0, 1.0, 2.0]).tolist() == [5.0, 1.0, 1.0, 2.0, 2.0]
+    assert b.pair_mean([5.0, 1.0, 3.0, 2.0, 6.0]).tolist() == [5.0, 2.0, 2.0, 4.0, 4.0]
+    nodc = afc.HarmonicBasis(10.0, 2, dc=False)
+    assert nodc.pair_mean([1.0, 3.0, 0.0, 8.0]).tolist() == [2.0, 2.0, 4.0, 4.0]

@@ -101,12 +101,7 @@ def _block_weights(model: DisturbanceModel, x_c: NDArray[np.float64]) -> NDArray
 
     W is constant on every 2×2 block, so it commutes with A_d and 𝓛⁻¹(W) = 2αW.
     """
-    w = np.diag(x_c).copy()
-    off = int(model.basis.dc)
-    pair = 0.5 * (w[off::2] + w[off + 1 :: 2])
-    w[off::2] = pair
-    w[off + 1 :: 2] = pair
-    return np.asarray(w)
+    return model.basis.pair_mean(np.diag(x_c))
 
 
 def _lyapunov_matrix(

@@ -39,10 +39,7 @@ def process_covariance(
                 f"process_noise has {q.size} weights but the basis has {len(orders)} "
                 f"harmonics {list(orders)} (the DC term counts as harmonic 0)."
             )
-        diag = [q[0]] if model.basis.dc else []
-        for w in q[int(model.basis.dc) :]:
-            diag += [w, w]
-        mat = np.diag(diag)
+        mat = np.diag(model.basis.per_state(q))
     elif q.shape == (n, n):
         mat = q
     else:
@@ -67,16 +64,10 @@ def _balancing(model: DisturbanceModel, q: NDArray[np.float64], r: float) -> NDA
     on every harmonic, so a harmonic with |P̄1(jω_k)| ~ 1e−9 is as well resolved as one
     with |P̄1| ~ 1; the scaling commutes with A_d (constant on each cos/sin pair).
     """
-    cd = model.C_d[0]
-    qd = np.diag(q)
-    off = int(model.basis.dc)
-    c2 = cd**2
-    c2[off::2] = c2[off::2] + c2[off + 1 :: 2]
-    c2[off + 1 :: 2] = c2[off::2]
-    qd = qd.copy()
-    qd[off::2] = 0.5 * (qd[off::2] + qd[off + 1 :: 2])
-    qd[off + 1 :: 2] = qd[off::2]
-    return np.asarray((qd * r / c2) ** 0.25)
+    basis = model.basis
+    pair_sum = basis.per_state(np.where(np.asarray(basis.orders) == 0, 1.0, 2.0))
+    c2 = pair_sum * basis.pair_mean(model.C_d[0] ** 2)  # ‖c_k‖² of each harmonic's pair
+    return np.asarray((basis.pair_mean(np.diag(q)) * r / c2) ** 0.25)
 
 
 def _residual(

@@ -102,7 +102,7 @@ def _scaling(model: DisturbanceModel) -> _Scaling:
     # F_d T. It commutes with A_d (constant on each rotation block), so A_d is unchanged.
     mags = np.abs(model.p1)
     per_order = 1.0 / np.sqrt(mags / np.exp(np.mean(np.log(mags))))
-    t = np.repeat(per_order, [1] * int(model.basis.dc) + [2] * len(model.basis.harmonics))
+    t = model.basis.per_state(per_order)
     return _Scaling(omega, float(np.linalg.norm(model.C_d[0] * t)), readonly(t))
 
 
