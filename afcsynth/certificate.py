@@ -771,6 +771,14 @@ def verify_certificate(cert: Any, *, full_norm: bool | None = None) -> Certifica
     )
 
 
+def _refused(report: CertificateReport, reason: str) -> CertificateReport:
+    """The report made invalid by a failure found outside the mathematical check."""
+    return dataclasses.replace(
+        report, valid=False, bound=math.inf, decay=math.nan, first_failure=reason,
+        failures=(reason, *report.failures),
+    )  # fmt: skip
+
+
 def verify_certificate_json(text: str, *, full_norm: bool | None = None) -> CertificateReport:
     """Verify certificate JSON text, including its stored SHA-256 content hash.
 
@@ -794,16 +802,7 @@ def verify_certificate_json(text: str, *, full_norm: bool | None = None) -> Cert
         return _invalid(f"unreadable certificate: {exc!r}", start, readable=False)
     report = verify_certificate(cert, full_norm=full_norm)
     if stored is None:
-        reason = "no sha256 content hash stored in the file"
-        failures = (reason, *report.failures)
-        return dataclasses.replace(
-            report,
-            valid=False,
-            bound=math.inf,
-            decay=math.nan,
-            first_failure=reason,
-            failures=failures,
-        )
+        return _refused(report, "no sha256 content hash stored in the file")
     return report
 
 
@@ -861,15 +860,7 @@ def verify_certificate_file(text: str, *, full_norm: bool | None = None) -> Cert
         raise SpecError(f"the embedded certificate cannot be read: {exc!r}", "certificate") from exc
     report = verify_certificate(cert, full_norm=full_norm)
     if design_l.shape != cert.L.shape or not np.array_equal(design_l, cert.L):
-        reason = "the design's L_d differs from the gain in its certificate"
-        return dataclasses.replace(
-            report,
-            valid=False,
-            bound=math.inf,
-            decay=math.nan,
-            first_failure=reason,
-            failures=(reason, *report.failures),
-        )
+        return _refused(report, "the design's L_d differs from the gain in its certificate")
     return report
 
 
