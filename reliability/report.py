@@ -152,9 +152,8 @@ def render(norm_cases: int, problems: int, seed: int) -> str:
         "mode is unobservable in double precision. The error names the harmonic to drop.",
         "- Wide-span problems are solved but slow: an observer mode of a harmonic with tiny "
         "|P̄1(jω_k)| decays at a rate that scales with |P̄1(jω_k)| (Kalman, H∞) or its square "
-        "(gradient), e.g. ~1e−17 for the gradient AFC at a span of 1e9; "
-        "`afcsynth.poles.observer_poles` computes such rates to 1e−6 relative where plain "
-        "eigenvalues get their sign wrong.",
+        "(gradient); `afcsynth.poles.observer_poles` computes such rates to 1e−6 relative "
+        "where plain eigenvalues get their sign wrong (asserted in `tests/test_poles.py`).",
         "- `place`, `kalman` and `gradient` make no robustness claim, so they carry no "
         "certificate; `afcsynth.certificate.certify_gain` certifies such a gain afterwards.",
         "",
