@@ -143,6 +143,9 @@ def test_every_study_runs(quick_run: tuple[list[Row], Path]) -> None:
         assert r.verdict in set(Verdict)
         if r.verdict in (Verdict.EXPLAINED, Verdict.DIFFERS, Verdict.NOT_AVAILABLE):
             assert r.note, r
+        if r.verdict in (Verdict.MATCH, Verdict.CLOSE):  # a comparison was actually made
+            assert r.afcsynth not in ("", "—") and r.thesis, r
+    assert sum(r.verdict in (Verdict.MATCH, Verdict.CLOSE) for r in rows) >= 21  # 20 + 1 today
 
 
 @pytest.mark.parametrize(
