@@ -22,7 +22,6 @@ horizon; :func:`afcsynth.simulate.simulate` with ``decimate`` keeps only what it
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Iterator
 
@@ -92,7 +91,7 @@ class _Steps:
         gens = {mode: _augmented(loop, controller, mode) for mode in modes}
         _, self.ns, self.npw = gens[modes[0]]
         self.na = self.ns + 2 * self.npw
-        self.nx = loop.side.order + controller.n_states
+        self.nx = self.ns - loop.exo.harmonic.size
         h, mode = np.asarray(tl.h), np.asarray(tl.adapting, dtype=np.intp)
         if h.size and np.all(h == h[0]) and np.all(mode == mode[0]):  # the usual grid
             kid = np.zeros(h.size, dtype=np.intp)
@@ -109,7 +108,7 @@ class _Steps:
         for (adapting, step), u in keys.items():
             self.full[u] = expm(gens[adapting][0] * step)
         self._nodes: NDArray[np.float64] | None = None
-        self._powers: dict[tuple[int, int], NDArray[np.float64]] = {}
+        self._squares: dict[int, list[NDArray[np.float64]]] = {}
 
     @property
     def nodes(self) -> NDArray[np.float64]:
@@ -123,35 +122,24 @@ class _Steps:
             self._nodes = out
         return self._nodes
 
-    def powers(self, u: int, q: int) -> NDArray[np.float64]:
-        """(q + 1, na, na): M_u^0 … M_u^q (cached per key and q)."""
-        if (u, q) not in self._powers:
-            out = np.empty((q + 1, self.na, self.na))
-            out[0] = np.eye(self.na)
-            out[1] = self.full[u]
-            have = 2  # out[:have] filled; double: M^(have + i) = M^have · M^i
-            while have <= q:
-                top = out[have // 2] @ out[have - have // 2]
-                take = min(have, q + 1 - have)
-                out[have : have + take] = top @ out[:take]
-                have += take
-            self._powers[(u, q)] = out
-        return self._powers[(u, q)]
+    def square(self, u: int, b: int) -> NDArray[np.float64]:
+        """M_u^(2^b), by repeated squaring (cached per key)."""
+        sq = self._squares.setdefault(u, [self.full[u]])
+        while len(sq) <= b:
+            sq.append(sq[-1] @ sq[-1])
+        return sq[b]
 
 
-def _run_states(steps: _Steps, u: int, a0: NDArray[np.float64], m: int) -> NDArray[np.float64]:
-    """(m + 1, na): a0, M a0, …, M^m a0 by the block scheme of the module docstring."""
-    q = max(1, math.isqrt(m + 1))
-    pw = steps.powers(u, q)
-    blocks = -(-(m + 1) // q)
-    starts = np.empty((blocks, steps.na))
-    starts[0] = a0
-    jump = pw[q]
-    for k in range(1, blocks):
-        starts[k] = jump @ starts[k - 1]
-    # states[k, j] = M^j · starts[k]: one product (blocks, na) × (na, q·na)
-    allst = starts @ pw[:q].reshape(q * steps.na, steps.na).T
-    return allst.reshape(blocks * q, steps.na)[: m + 1]
+def _run_states(steps: _Steps, u: int, out: NDArray[np.float64]) -> None:
+    """Fill ``out`` (m + 1, na), whose row 0 is a0, with a0, M a0, …, M^m a0 by doubling:
+    rows [2^b, 2^(b+1)) are rows [0, 2^b) times (M^(2^b))ᵀ, one product each."""
+    rows = out.shape[0]
+    have, b = 1, 0
+    while have < rows:
+        take = min(have, rows - have)
+        np.matmul(out[:take], steps.square(u, b).T, out=out[have : have + take])
+        have += take
+        b += 1
 
 
 def _runs(steps: _Steps, tl: Timeline, lo: int, hi: int) -> list[tuple[int, int, int]]:
@@ -208,8 +196,9 @@ def _chunks(
         aug[0, :ns] = state
         with np.errstate(over="ignore", invalid="ignore"):
             for u, i0, i1 in _runs(steps, tl, lo, hi):
-                a0 = np.concatenate((aug[i0 - lo, :ns], p0[i0 - lo], slope[i0 - lo]))
-                aug[i0 - lo : i1 - lo + 1] = _run_states(steps, u, a0, i1 - i0)
+                aug[i0 - lo, ns : ns + npw] = p0[i0 - lo]
+                aug[i0 - lo, ns + npw :] = slope[i0 - lo]
+                _run_states(steps, u, aug[i0 - lo : i1 - lo + 1])
         # the drive of each interval as pwl_lines gives it (a run carries it forward)
         aug[:-1, ns : ns + npw] = p0
         aug[:-1, ns + npw :] = slope
@@ -271,4 +260,6 @@ def propagate_exact(loop: Loop, controller: LTIController, tl: Timeline) -> Traj
         "pwl_inputs": steps.npw,
         "exosystem_order": exo.harmonic.size,
     }
-    return Trajectory(aug[:, : steps.nx], lambda: _nodes(steps, 0, aug), stats)
+    return Trajectory(
+        aug[:, : steps.nx], lambda: _nodes(steps, 0, aug), stats, aug[:, steps.nx : steps.ns]
+    )

@@ -10,7 +10,7 @@ quadrature — degree-7 exact on each interval, and no interval straddles a brea
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,7 +21,7 @@ from afcsynth.controllers.base import Controller
 from afcsynth.errors import RangeError, UnsupportedSystemError
 from afcsynth.simulate.loop import Loop
 
-__all__ = ["SCALAR_SIGNALS", "Quadrature", "SimResult"]
+__all__ = ["LAZY_FIELDS", "SCALAR_SIGNALS", "Deferred", "Quadrature", "SimResult"]
 
 SCALAR_SIGNALS = ("e", "e_m", "y", "u", "r", "d", "noise", "d1", "d_hat", "d_error", "v")
 """Names accepted by :meth:`SimResult.rms` and :meth:`SimResult.signal`."""
@@ -100,6 +100,12 @@ class SimResult:
         The inputs that produced the result.
     quadrature : Quadrature
         Gauss–Legendre nodes and signal values on every interval, for :meth:`rms`.
+
+    Notes
+    -----
+    The fields of :data:`LAZY_FIELDS` (d1, d̂1, d1 − d̂1, θ̂: the estimates, whose
+    evaluation needs the regressor Φ(t) at every sample) may be handed to the constructor
+    as :class:`Deferred`; they are then computed when first read, once.
     """
 
     t: NDArray[np.float64]
@@ -203,6 +209,12 @@ class SimResult:
         sel = (self.t >= lo) & (self.t <= hi)
         return float(np.max(np.abs(s[sel])))
 
+    def __getstate__(self) -> dict[str, Any]:
+        """The fields with the deferred ones computed (a closure does not pickle)."""
+        for name in LAZY_FIELDS:
+            getattr(self, name)
+        return dict(self.__dict__)
+
     def _repr_html_(self) -> str:
         """The Jupyter view: a table of the key numbers and a small embedded figure
         (:func:`afcsynth.report.notebook.simulation_view`)."""
@@ -251,3 +263,42 @@ class SimResult:
         if "rms_d_error" in doc:
             lines.append(f"RMS d1 - d1hat over [{lo:g}, {hi:g}] s = {doc['rms_d_error']:.6g}")
         return "\n".join(lines)
+
+
+LAZY_FIELDS = ("d1", "d_hat", "d_error", "theta_hat")
+"""The :class:`SimResult` fields that may be :class:`Deferred`."""
+
+
+class Deferred:
+    """A :class:`SimResult` field computed when first read.
+
+    Parameters
+    ----------
+    compute : callable
+        Returns the value (called at most once).
+    """
+
+    __slots__ = ("compute",)
+
+    def __init__(self, compute: Callable[[], Any]) -> None:
+        self.compute = compute
+
+
+def _lazy_field(name: str) -> property:
+    key = "_value_" + name
+
+    def get(self: SimResult) -> Any:
+        value = self.__dict__[key]
+        if isinstance(value, Deferred):
+            value = value.compute()
+            self.__dict__[key] = value
+        return value
+
+    def put(self: SimResult, value: Any) -> None:  # the dataclass __init__ only (frozen)
+        self.__dict__[key] = value
+
+    return property(get, put, doc=f"The field {name!r} (computed on first read if deferred).")
+
+
+for _name in LAZY_FIELDS:
+    setattr(SimResult, _name, _lazy_field(_name))

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any, Literal
 
 import numpy as np
@@ -21,8 +20,9 @@ from afcsynth.reparam import DisturbanceModel, reparameterize
 from afcsynth.simulate.engine_delay import propagate_delay
 from afcsynth.simulate.engine_exact import propagate_exact
 from afcsynth.simulate.engine_ode import DEFAULT_ATOL, DEFAULT_RTOL, propagate_ode
+from afcsynth.simulate.evaluate import NodeSignals, Signals, evaluate, inputs_from_exosystem
 from afcsynth.simulate.loop import EquivalentDisturbance, Loop, as_loop
-from afcsynth.simulate.result import SCALAR_SIGNALS, Quadrature, SimResult
+from afcsynth.simulate.result import Deferred, Quadrature, SimResult
 from afcsynth.simulate.timeline import Timeline, build_timeline
 from afcsynth.simulate.trajectory import Trajectory
 from afcsynth.spec import Problem
@@ -126,89 +126,10 @@ def choose_engine(loop: Loop, controller: Controller, engine: Engine = "auto") -
     return engine
 
 
-@dataclass(frozen=True)
-class _Signals:
-    """Every signal of the loop at some times (any shape)."""
-
-    e: NDArray[np.float64]
-    e_m: NDArray[np.float64]
-    y: NDArray[np.float64]
-    u: NDArray[np.float64]
-    r: NDArray[np.float64]
-    d: NDArray[np.float64]
-    noise: NDArray[np.float64]
-    d1: NDArray[np.float64] | None
-    d_hat: NDArray[np.float64]
-    d_error: NDArray[np.float64] | None
-    theta_hat: NDArray[np.float64] | None
-    v: NDArray[np.float64]
-
-    def scalars(self) -> dict[str, NDArray[np.float64]]:
-        """The scalar signals that exist, by name (for the RMS quadrature)."""
-        out = {k: getattr(self, k) for k in SCALAR_SIGNALS}
-        return {k: readonly(v) for k, v in out.items() if v is not None}
-
-
-def _evaluate(
-    loop: Loop,
-    controller: Controller,
-    eq: EquivalentDisturbance,
-    t: NDArray[np.float64],
-    states: NDArray[np.float64],
-) -> _Signals:
-    """Every signal at the times ``t`` (any shape) from loop states ``states`` (t.shape + (n,))."""
-    side = loop.side
-    nz = side.order
-    z, xc = states[..., :nz], states[..., nz:]
-    w = loop.exo.value(t)
-    dc = controller.feedthrough()
-    e_open = z @ side.C_e + w @ side.D_mw
-    u = side.loop_gain(dc) * (controller.control(t, xc) + dc * e_open)
-    e = z @ side.C_e + side.D_eu * u + w @ side.D_ew
-    e_m = e - w[..., 2]
-    est = controller.estimates(t, xc, e_m)
-    d1 = eq.value(t)
-    return _Signals(
-        e=e,
-        e_m=e_m,
-        y=e + w[..., 1],
-        u=loop.plant_input(u, z),
-        r=w[..., 1],
-        d=w[..., 0],
-        noise=w[..., 2],
-        d1=d1,
-        d_hat=est.d_hat,
-        d_error=None if d1 is None else d1 - est.d_hat,
-        theta_hat=est.theta_hat,
-        v=u,
-    )
-
-
-class _NodeSignals(Mapping[str, NDArray[np.float64]]):
-    """The scalar signals at the quadrature nodes, evaluated when first read (an RMS)."""
-
-    def __init__(self, compute: Callable[[], _Signals]) -> None:
-        self._compute: Callable[[], _Signals] | None = compute
-        self._values: dict[str, NDArray[np.float64]] = {}
-
-    def _load(self) -> dict[str, NDArray[np.float64]]:
-        if self._compute is not None:
-            self._values = self._compute().scalars()
-            self._compute = None
-        return self._values
-
-    def __getitem__(self, name: str) -> NDArray[np.float64]:
-        return self._load()[name]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._load())
-
-    def __len__(self) -> int:
-        return len(self._load())
-
-
-def _ro(v: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
-    return None if v is None else readonly(v)
+def _ro(v: Any) -> Any:
+    if v is None or isinstance(v, Deferred):
+        return v
+    return readonly(v)
 
 
 def simulate(
@@ -331,7 +252,9 @@ def simulate(
     traj: Trajectory
     if chosen == "exact" and decimate > 1:
         assert isinstance(block, LTIController)
-        return _simulate_kept(loop, block, tl, decimate)
+        from afcsynth.simulate.kept import simulate_kept
+
+        return simulate_kept(loop, block, tl, decimate, result=_result, chunk=CHUNK)
     if chosen == "exact":
         assert isinstance(block, LTIController)
         traj = propagate_exact(loop, block, tl)
@@ -347,11 +270,17 @@ def simulate(
         samples[idx] = False
         samples[idx[::decimate]] = True
         samples[idx[-1]] = True
-    t = tl.events[samples]
-    at_t = _evaluate(loop, block, eq, t, traj.at_events[samples])
-    nodes = _NodeSignals(lambda: _evaluate(loop, block, eq, np.asarray(tl.nodes), traj.nodes()))
+    every = bool(np.all(samples))  # no extra events: the samples are the events (no copy)
+    t = tl.events if every else tl.events[samples]
+    states = traj.at_events if every else traj.at_events[samples]
+    x_h = traj.exo_at_events
+    w = None
+    if x_h is not None:
+        w = inputs_from_exosystem(loop, t, x_h if every else x_h[samples])
+    at_t = evaluate(loop, block, eq, t, states, w, defer=True)
+    nodes = NodeSignals(lambda: evaluate(loop, block, eq, np.asarray(tl.nodes), traj.nodes()))
     quad = Quadrature(tl.events[:-1], tl.h, tl.unit_nodes, tl.unit_weights, nodes)
-    return _result(loop, block, chosen, eq, t, at_t, traj.at_events[samples], quad, traj.stats)
+    return _result(loop, block, chosen, eq, t, at_t, states, quad, traj.stats)
 
 
 def _result(
@@ -360,7 +289,7 @@ def _result(
     engine: str,
     eq: EquivalentDisturbance,
     t: NDArray[np.float64],
-    at_t: _Signals,
+    at_t: Signals,
     states: NDArray[np.float64],
     quad: Quadrature,
     stats: Mapping[str, Any],
@@ -376,7 +305,7 @@ def _result(
         d=readonly(at_t.d),
         noise=readonly(at_t.noise),
         d1=_ro(at_t.d1),
-        d_hat=readonly(at_t.d_hat),
+        d_hat=_ro(at_t.d_hat),
         d_error=_ro(at_t.d_error),
         theta_hat=_ro(at_t.theta_hat),
         theta=_ro(eq.theta),
@@ -390,74 +319,3 @@ def _result(
         stats=dict(stats),
         v=readonly(at_t.v),
     )
-
-
-def _simulate_kept(loop: Loop, block: LTIController, tl: Timeline, decimate: int) -> SimResult:
-    """The exact engine in chunks, keeping every ``decimate``-th sample and the running
-    integrals of the squared signals there (:class:`afcsynth.simulate.kept.KeptQuadrature`)."""
-    import time
-
-    from afcsynth.simulate.engine_exact import iter_exact
-    from afcsynth.simulate.kept import KeptQuadrature
-
-    start = time.perf_counter()
-    eq = loop.equivalent_disturbance(block.basis)
-    sample_idx = np.flatnonzero(tl.is_sample)
-    keep = np.zeros(tl.events.size, dtype=bool)
-    keep[sample_idx[::decimate]] = True
-    keep[sample_idx[-1]] = True
-    kept_t: list[NDArray[np.float64]] = []
-    kept_x: list[NDArray[np.float64]] = []
-    kept_run: list[dict[str, NDArray[np.float64]]] = []
-    pending: dict[str, float] = {}  # integral since the last kept sample
-    weights = np.asarray(tl.unit_weights)
-    for lo, at_events, at_nodes in iter_exact(loop, block, tl, chunk=CHUNK):
-        hi = lo + at_nodes.shape[0]
-        node_t = tl.events[lo:hi, None] + tl.h[lo:hi, None] * tl.unit_nodes
-        per = {
-            k: tl.h[lo:hi] * ((v * v) @ weights)
-            for k, v in _evaluate(loop, block, eq, node_t, at_nodes).scalars().items()
-        }
-        # the integral from the previous kept sample up to each kept event of the chunk
-        # (segments, not a running total: a late window of a decaying e would cancel)
-        ev = np.arange(lo, hi + 1)
-        sel = keep[ev] & ((ev < hi) | (hi == tl.h.size))
-        pos = np.flatnonzero(sel)
-        seg: dict[str, NDArray[np.float64]] = {}
-        bounds = np.concatenate(([0], pos))
-        empty = np.diff(np.concatenate((bounds, [hi - lo + 1]))) == 0
-        for k, v in per.items():
-            # sums[j]: the intervals from bounds[j] to bounds[j + 1] (the last: to the end)
-            sums = np.add.reduceat(np.append(v, 0.0), bounds)
-            sums[empty] = 0.0
-            seg[k] = sums[: pos.size].copy()
-            if pos.size:
-                seg[k][0] += pending.get(k, 0.0)
-                pending[k] = float(sums[pos.size])
-            else:
-                pending[k] = pending.get(k, 0.0) + float(sums[0])
-        kept_t.append(tl.events[ev[sel]])
-        kept_x.append(at_events[sel])
-        kept_run.append(seg)
-    t = np.concatenate(kept_t)
-    states = np.concatenate(kept_x)
-    segments = {k: readonly(np.concatenate([r[k] for r in kept_run])) for k in kept_run[0]}
-    at_t = _evaluate(loop, block, eq, t, states)
-    quad = KeptQuadrature(
-        tl.events[:0],
-        tl.h[:0],
-        tl.unit_nodes,
-        tl.unit_weights,
-        {},
-        times=readonly(t),
-        segments=segments,
-        step=float(decimate * tl.h[0]) if tl.h.size else 0.0,
-    )
-    stats = {
-        "engine": "exact",
-        "wall_time": time.perf_counter() - start,
-        "intervals": int(tl.h.size),
-        "decimate": decimate,
-        "kept_samples": int(t.size),
-    }
-    return _result(loop, block, "exact", eq, t, at_t, states, quad, stats)
