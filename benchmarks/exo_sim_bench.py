@@ -77,8 +77,16 @@ def run_case(spec: str, t_final: float, dt: float, repeats: int = 5) -> dict[str
     def forced() -> Any:
         return control.forced_response(sys, t, 0.0, X0=s0)
 
-    def exact() -> Any:
-        return afc.simulate(problem, design, t_final=t_final, dt=dt)
+    def exact() -> Any:  # the call and its error signal (what forced_response returns)
+        res = afc.simulate(problem, design, t_final=t_final, dt=dt)
+        res.e  # noqa: B018
+        return res
+
+    def every_signal() -> Any:  # ... and every deferred signal read as well
+        res = afc.simulate(problem, design, t_final=t_final, dt=dt)
+        for name in ("e", "u", "y", "d_hat", "d1", "d_error", "theta_hat", "plant_state"):
+            getattr(res, name)
+        return res
 
     loop = Loop.from_problem(problem)
     from afcsynth.controllers.from_spec import dob_afc_from_gain
@@ -87,19 +95,22 @@ def run_case(spec: str, t_final: float, dt: float, repeats: int = 5) -> dict[str
 
     block = dob_afc_from_gain(design.model, design)
 
+    n = a_s.shape[0] - loop.exo.harmonic.size
+
     def engine() -> Any:  # the engine alone: timeline, propagation, e at the samples
         tl = build_timeline(t_final, dt, loop.exo.breakpoints(t_final), block.freeze)
         traj = propagate_exact(loop, block, tl)
-        x_h = loop.exo.harmonic.state(tl.events)
-        return np.concatenate((traj.at_events, x_h), axis=1) @ c_e
+        assert traj.exo_at_events is not None  # the exosystem propagated with the loop
+        return traj.at_events @ c_e[:n] + traj.exo_at_events @ c_e[n:]
 
     t_fr, fr = median_time(forced, repeats=repeats)
     t_ex, res = median_time(exact, repeats=repeats)
     t_en, e_engine = median_time(engine, repeats=repeats)
-    c_fr, c_ex, c_en = (
+    c_fr, c_ex, c_en, c_all = (
         cpu_time(forced, repeats),
         cpu_time(exact, repeats),
         cpu_time(engine, repeats),
+        cpu_time(every_signal, repeats),
     )
     check = np.unique(np.linspace(0, t.size - 1, 200).astype(int))
     ref = np.array([c_e @ (expm(a_s * t[i]) @ s0) for i in check])
@@ -116,6 +127,8 @@ def run_case(spec: str, t_final: float, dt: float, repeats: int = 5) -> dict[str
         "cpu_exact": c_ex,
         "cpu_forced": c_fr,
         "cpu_speedup": c_fr / c_ex,
+        "cpu_every_signal": c_all,
+        "cpu_every_signal_speedup": c_fr / c_all,
         "err_exact": float(np.max(np.abs(np.asarray(res.e)[check] - ref))) / scale,
         "err_forced": float(np.max(np.abs(np.asarray(fr.outputs).ravel()[check] - ref))) / scale,
         "same_grid": bool(np.allclose(res.t, t, rtol=0, atol=1e-9 * dt)),

@@ -8,7 +8,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from afcsynth._checks import finite_scalar, readonly
+from afcsynth._checks import finite_scalar
 from afcsynth.codegen.controller import DiscreteController
 from afcsynth.controllers.base import Controller, LTIController
 from afcsynth.controllers.from_spec import controller_from_spec, dob_afc_from_gain
@@ -126,10 +126,17 @@ def choose_engine(loop: Loop, controller: Controller, engine: Engine = "auto") -
     return engine
 
 
+def _frozen(v: Any) -> NDArray[np.float64]:
+    """A read-only view of ``v`` (made by this run and referenced nowhere else)."""
+    out = np.asarray(v, dtype=float).view()
+    out.setflags(write=False)
+    return out
+
+
 def _ro(v: Any) -> Any:
     if v is None or isinstance(v, Deferred):
         return v
-    return readonly(v)
+    return _frozen(v)
 
 
 def simulate(
@@ -294,28 +301,31 @@ def _result(
     quad: Quadrature,
     stats: Mapping[str, Any],
 ) -> SimResult:
+    """The record; every array a read-only view of what the engines and :mod:`evaluate` made
+    for this run (no copies: at 10⁴ samples of a 49-state loop the copies cost more than the
+    propagation)."""
     nz = loop.side.order
     return SimResult(
-        t=readonly(t),
-        e=readonly(at_t.e),
-        e_m=readonly(at_t.e_m),
-        y=readonly(at_t.y),
-        u=readonly(at_t.u),
-        r=readonly(at_t.r),
-        d=readonly(at_t.d),
-        noise=readonly(at_t.noise),
+        t=_frozen(t),
+        e=_frozen(at_t.e),
+        e_m=_frozen(at_t.e_m),
+        y=_frozen(at_t.y),
+        u=_frozen(at_t.u),
+        r=_frozen(at_t.r),
+        d=_frozen(at_t.d),
+        noise=_frozen(at_t.noise),
         d1=_ro(at_t.d1),
         d_hat=_ro(at_t.d_hat),
         d_error=_ro(at_t.d_error),
         theta_hat=_ro(at_t.theta_hat),
         theta=_ro(eq.theta),
-        plant_state=readonly(states[:, :nz]),
-        controller_state=readonly(states[:, nz:]),
+        plant_state=_frozen(states[:, :nz]),
+        controller_state=_frozen(states[:, nz:]),
         engine=engine,
         d1_kind=eq.kind,
         loop=loop,
         controller=block,
         quadrature=quad,
         stats=dict(stats),
-        v=readonly(at_t.v),
+        v=_frozen(at_t.v),
     )

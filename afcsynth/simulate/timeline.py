@@ -13,6 +13,7 @@ trajectory there, and :meth:`afcsynth.simulate.SimResult.rms` integrates by quad
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -67,6 +68,13 @@ class Timeline:
     def samples(self) -> NDArray[np.float64]:
         """The output grid."""
         return np.asarray(self.events[self.is_sample])
+
+
+@functools.cache
+def _unit_rule() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The Gauss–Legendre nodes and weights on [0, 1] (read-only, made once)."""
+    x, w = np.polynomial.legendre.leggauss(QUAD_NODES)
+    return readonly((x + 1.0) / 2.0), readonly(w / 2.0)
 
 
 def build_timeline(
@@ -125,8 +133,7 @@ def build_timeline(
     if np.any(h <= 0.0):
         raise RangeError("the event times are not strictly increasing; check the breakpoints.")
 
-    x, w = np.polynomial.legendre.leggauss(QUAD_NODES)
-    unit_nodes, unit_weights = (x + 1.0) / 2.0, w / 2.0
+    unit_nodes, unit_weights = _unit_rule()
     mids = times[:-1] + 0.5 * h
     modes = np.ones(mids.size, bool)
     for t0, t1 in freeze:
@@ -137,6 +144,6 @@ def build_timeline(
         readonly(h),
         readonly(modes, bool),
         readonly(np.flatnonzero(is_cut), np.intp),
-        readonly(unit_nodes),
-        readonly(unit_weights),
+        unit_nodes,
+        unit_weights,
     )
