@@ -99,14 +99,15 @@ def outputs(
 def estimates(
     loop: Loop,
     controller: Controller,
-    eq: EquivalentDisturbance,
+    eq: Callable[[], EquivalentDisturbance],
     t: NDArray[np.float64],
     states: NDArray[np.float64],
     e_m: NDArray[np.float64],
 ) -> dict[str, Any]:
-    """d1, d̂1, d1 − d̂1 and θ̂ at the times ``t`` (d1 and d1 − d̂1 None where undefined)."""
+    """d1, d̂1, d1 − d̂1 and θ̂ at the times ``t`` (d1 and d1 − d̂1 None where undefined);
+    ``eq`` returns the loop's :class:`EquivalentDisturbance`."""
     est = controller.estimates(t, states[..., loop.side.order :], e_m)
-    d1 = eq.value(t)
+    d1 = eq().value(t)
     return {
         "d1": d1,
         "d_hat": est.d_hat,
@@ -118,7 +119,7 @@ def estimates(
 def evaluate(
     loop: Loop,
     controller: Controller,
-    eq: EquivalentDisturbance,
+    eq: Callable[[], EquivalentDisturbance],
     t: NDArray[np.float64],
     states: NDArray[np.float64],
     w: NDArray[np.float64] | None = None,
@@ -126,7 +127,8 @@ def evaluate(
     defer: bool = False,
 ) -> Signals:
     """Every signal at the times ``t`` from the states; with ``defer`` the estimates are
-    :class:`Deferred` (one evaluation of the block's estimates when the first is read)."""
+    :class:`Deferred` (one evaluation of the block's estimates when the first is read).
+    ``eq`` returns the loop's d1 (called only when d1 is evaluated)."""
     out = outputs(loop, controller, t, states, w)
     e_m = out["e_m"]
     if not defer:

@@ -24,7 +24,7 @@ from afcsynth.controllers.base import LTIController
 from afcsynth.errors import RangeError
 from afcsynth.simulate.engine_exact import iter_exact
 from afcsynth.simulate.evaluate import evaluate
-from afcsynth.simulate.loop import Loop
+from afcsynth.simulate.loop import EquivalentDisturbance, Loop
 from afcsynth.simulate.result import Quadrature, SimResult
 from afcsynth.simulate.timeline import Timeline
 
@@ -102,7 +102,11 @@ def simulate_kept(
     """
 
     start = time.perf_counter()
-    eq = loop.equivalent_disturbance(block.basis)
+    d1_of_loop = loop.equivalent_disturbance(block.basis)
+
+    def eq() -> EquivalentDisturbance:
+        return d1_of_loop
+
     sample_idx = np.flatnonzero(tl.is_sample)
     keep = np.zeros(tl.events.size, dtype=bool)
     keep[sample_idx[::decimate]] = True

@@ -104,8 +104,9 @@ class SimResult:
     Notes
     -----
     The fields of :data:`LAZY_FIELDS` (d1, d̂1, d1 − d̂1, θ̂: the estimates, whose
-    evaluation needs the regressor Φ(t) at every sample) may be handed to the constructor
-    as :class:`Deferred`; they are then computed when first read, once.
+    evaluation needs the regressor Φ(t) at every sample; θ and the kind of d1, which need
+    the loop's harmonic matrices) may be handed to the constructor as :class:`Deferred`;
+    they are then computed when first read, once.
     """
 
     t: NDArray[np.float64]
@@ -265,7 +266,7 @@ class SimResult:
         return "\n".join(lines)
 
 
-LAZY_FIELDS = ("d1", "d_hat", "d_error", "theta_hat")
+LAZY_FIELDS = ("d1", "d_hat", "d_error", "theta_hat", "theta", "d1_kind")
 """The :class:`SimResult` fields that may be :class:`Deferred`."""
 
 

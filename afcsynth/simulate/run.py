@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import functools
+from collections.abc import Callable, Mapping
 from typing import Any, Literal
 
 import numpy as np
@@ -131,6 +132,11 @@ def _frozen(v: Any) -> NDArray[np.float64]:
     out = np.asarray(v, dtype=float).view()
     out.setflags(write=False)
     return out
+
+
+def _later(compute: Callable[[], Any]) -> Any:
+    """A :class:`Deferred` field value (typed Any: the field reads as its computed value)."""
+    return Deferred(compute)
 
 
 def _ro(v: Any) -> Any:
@@ -270,7 +276,7 @@ def simulate(
         traj = propagate_delay(loop, block, tl)
     else:
         traj = propagate_ode(loop, block, tl, rtol=rtol, atol=atol)
-    eq = loop.equivalent_disturbance(block.basis)
+    eq = functools.cache(lambda: loop.equivalent_disturbance(block.basis))  # for d1, θ only
     samples = np.asarray(tl.is_sample).copy()
     if decimate > 1:  # the engines without chunks: every sample computed, most dropped
         idx = np.flatnonzero(samples)
@@ -294,7 +300,7 @@ def _result(
     loop: Loop,
     block: Controller,
     engine: str,
-    eq: EquivalentDisturbance,
+    eq: Callable[[], EquivalentDisturbance],
     t: NDArray[np.float64],
     at_t: Signals,
     states: NDArray[np.float64],
@@ -318,11 +324,11 @@ def _result(
         d_hat=_ro(at_t.d_hat),
         d_error=_ro(at_t.d_error),
         theta_hat=_ro(at_t.theta_hat),
-        theta=_ro(eq.theta),
+        theta=_later(lambda: _ro(eq().theta)),
         plant_state=_frozen(states[:, :nz]),
         controller_state=_frozen(states[:, nz:]),
         engine=engine,
-        d1_kind=eq.kind,
+        d1_kind=_later(lambda: eq().kind),
         loop=loop,
         controller=block,
         quadrature=quad,
