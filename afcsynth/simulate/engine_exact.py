@@ -22,6 +22,7 @@ horizon; :func:`afcsynth.simulate.simulate` with ``decimate`` keeps only what it
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Iterator
 
@@ -87,18 +88,19 @@ class _Steps:
     """The step matrices of one loop: M_u (full FOH) and the node blocks of each key."""
 
     def __init__(self, loop: Loop, controller: LTIController, tl: Timeline) -> None:
-        modes = sorted(set(tl.adapting.tolist()))
+        modes = [bool(v) for v in np.unique(tl.adapting)]
         gens = {mode: _augmented(loop, controller, mode) for mode in modes}
         _, self.ns, self.npw = gens[modes[0]]
         self.na = self.ns + 2 * self.npw
         self.nx = self.ns - loop.exo.harmonic.size
-        h, mode = np.asarray(tl.h), np.asarray(tl.adapting, dtype=np.intp)
-        if h.size and np.all(h == h[0]) and np.all(mode == mode[0]):  # the usual grid
-            kid = np.zeros(h.size, dtype=np.intp)
-            keys = {(bool(mode[0]), float(h[0])): 0}
+        h = np.asarray(tl.h)
+        if h.size and len(modes) == 1 and np.all(h == h[0]):  # the usual grid: one key
+            kid = np.broadcast_to(np.intp(0), h.size)  # no memory per step
+            keys = {(modes[0], float(h[0])): 0}
         else:
             hs, hid = np.unique(h, return_inverse=True)
-            codes, kid = np.unique(2 * hid.reshape(-1) + mode, return_inverse=True)
+            code = 2 * hid.reshape(-1) + tl.adapting
+            codes, kid = np.unique(code, return_inverse=True)
             keys = {(bool(c % 2), float(hs[c // 2])): u for u, c in enumerate(codes.tolist())}
         self.kid = np.asarray(kid, dtype=np.intp).reshape(-1)
         self.cut = np.zeros(tl.h.size + 1, dtype=bool)  # events where the equations change
@@ -112,13 +114,14 @@ class _Steps:
 
     @property
     def nodes(self) -> NDArray[np.float64]:
-        """(keys, q, n, na): the maps a_k ↦ X at the quadrature nodes (made on first use)."""
+        """(keys, q, ns, na): the maps a_k ↦ (X, x_h) at the quadrature nodes (made on first
+        use)."""
         if self._nodes is None:
             fr = self._fractions
-            out = np.empty((len(self._keys), fr.size, self.nx, self.na))
+            out = np.empty((len(self._keys), fr.size, self.ns, self.na))
             for (adapting, step), u in self._keys.items():
                 for j, frac in enumerate(fr):
-                    out[u, j] = expm(self._gens[adapting][0] * (frac * step))[: self.nx]
+                    out[u, j] = expm(self._gens[adapting][0] * (frac * step))[: self.ns]
             self._nodes = out
         return self._nodes
 
@@ -153,12 +156,14 @@ def _runs(steps: _Steps, tl: Timeline, lo: int, hi: int) -> list[tuple[int, int,
 
 def iter_exact(
     loop: Loop, controller: LTIController, tl: Timeline, *, chunk: int = 1 << 16
-) -> Iterator[tuple[int, NDArray[np.float64], NDArray[np.float64]]]:
-    """The exact trajectory in chunks: (first interval i0, states at i0 … i1, node states).
+) -> Iterator[tuple[int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]]:
+    """The exact trajectory in chunks: (first interval i0, states at i0 … i1, node states,
+    exosystem states at the nodes).
 
     Each chunk covers at most ``chunk`` intervals; its states (z, x_c) include both ends
-    (the last is the next chunk's first), the node states are (i1 − i0, q, n). Memory is
-    that of one chunk whatever the horizon.
+    (the last is the next chunk's first), the node states are (i1 − i0, q, n) and the
+    exosystem's x_h there (i1 − i0, q, n_h). Memory is that of one chunk whatever the
+    horizon.
 
     Parameters
     ----------
@@ -178,7 +183,8 @@ def iter_exact(
     """
     steps = _Steps(loop, controller, tl)
     for lo, aug in _chunks(steps, loop, controller, tl, chunk):
-        yield lo, aug[:, : steps.nx], _nodes(steps, lo, aug)
+        nodes = _nodes(steps, lo, aug)
+        yield lo, aug[:, : steps.nx], nodes[..., : steps.nx], nodes[..., steps.nx :]
 
 
 def _chunks(
@@ -215,14 +221,15 @@ def _chunks(
 
 
 def _nodes(steps: _Steps, lo: int, aug: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(len(aug) − 1, q, n): the states at the quadrature nodes of intervals lo, lo + 1, …"""
+    """(len(aug) − 1, q, ns): the states (X, x_h) at the quadrature nodes of intervals lo,
+    lo + 1, …"""
     m = aug.shape[0] - 1
     kid = steps.kid[lo : lo + m]
-    nodes = np.empty((m, steps.nodes.shape[1], steps.nx))
+    nodes = np.empty((m, steps.nodes.shape[1], steps.ns))
     for u in np.unique(kid):
         sel = np.flatnonzero(kid == u)
-        blk = steps.nodes[u].reshape(-1, steps.na)  # (q·n, na)
-        nodes[sel] = (aug[sel] @ blk.T).reshape(sel.size, -1, steps.nx)
+        blk = steps.nodes[u].reshape(-1, steps.na)  # (q·ns, na)
+        nodes[sel] = (aug[sel] @ blk.T).reshape(sel.size, -1, steps.ns)
     return nodes
 
 
@@ -260,6 +267,11 @@ def propagate_exact(loop: Loop, controller: LTIController, tl: Timeline) -> Traj
         "pwl_inputs": steps.npw,
         "exosystem_order": exo.harmonic.size,
     }
+    both = functools.cache(lambda: _nodes(steps, 0, aug))
     return Trajectory(
-        aug[:, : steps.nx], lambda: _nodes(steps, 0, aug), stats, aug[:, steps.nx : steps.ns]
+        aug[:, : steps.nx],
+        lambda: both()[..., : steps.nx],
+        stats,
+        aug[:, steps.nx : steps.ns],
+        lambda: both()[..., steps.nx :],
     )

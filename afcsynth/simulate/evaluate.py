@@ -103,11 +103,18 @@ def estimates(
     t: NDArray[np.float64],
     states: NDArray[np.float64],
     e_m: NDArray[np.float64],
+    w: NDArray[np.float64] | None = None,
 ) -> dict[str, Any]:
     """d1, d̂1, d1 − d̂1 and θ̂ at the times ``t`` (d1 and d1 − d̂1 None where undefined);
-    ``eq`` returns the loop's :class:`EquivalentDisturbance`."""
+    ``eq`` returns the loop's :class:`EquivalentDisturbance`; ``w`` the inputs, if known
+    (d1 = d when d enters at the plant input)."""
     est = controller.estimates(t, states[..., loop.side.order :], e_m)
-    d1 = eq().value(t)
+    d1_of_loop = eq()
+    d1: NDArray[np.float64] | None
+    if w is not None and d1_of_loop.kind == "input" and d1_of_loop._signal is loop.disturbance:
+        d1 = w[..., 0]  # d1 = d, as the loop's inputs already give it
+    else:
+        d1 = d1_of_loop.value(t)
     return {
         "d1": d1,
         "d_hat": est.d_hat,
@@ -129,11 +136,13 @@ def evaluate(
     """Every signal at the times ``t`` from the states; with ``defer`` the estimates are
     :class:`Deferred` (one evaluation of the block's estimates when the first is read).
     ``eq`` returns the loop's d1 (called only when d1 is evaluated)."""
+    if w is None:
+        w = loop.exo.value(t)
     out = outputs(loop, controller, t, states, w)
     e_m = out["e_m"]
     if not defer:
-        return Signals(**out, **estimates(loop, controller, eq, t, states, e_m))
-    once = cache(lambda: estimates(loop, controller, eq, t, states, e_m))
+        return Signals(**out, **estimates(loop, controller, eq, t, states, e_m, w))
+    once = cache(lambda: estimates(loop, controller, eq, t, states, e_m, w))
 
     def read(name: str) -> Deferred:
         def get() -> Any:

@@ -23,7 +23,7 @@ from afcsynth._checks import readonly
 from afcsynth.controllers.base import LTIController
 from afcsynth.errors import RangeError
 from afcsynth.simulate.engine_exact import iter_exact
-from afcsynth.simulate.evaluate import evaluate
+from afcsynth.simulate.evaluate import evaluate, inputs_from_exosystem
 from afcsynth.simulate.loop import EquivalentDisturbance, Loop
 from afcsynth.simulate.result import Quadrature, SimResult
 from afcsynth.simulate.timeline import Timeline
@@ -116,12 +116,16 @@ def simulate_kept(
     kept_run: list[dict[str, NDArray[np.float64]]] = []
     pending: dict[str, float] = {}  # integral since the last kept sample
     weights = np.asarray(tl.unit_weights)
-    for lo, at_events, at_nodes in iter_exact(loop, block, tl, chunk=chunk):
+    for lo, at_events, at_nodes, exo_nodes in iter_exact(loop, block, tl, chunk=chunk):
         hi = lo + at_nodes.shape[0]
         node_t = tl.events[lo:hi, None] + tl.h[lo:hi, None] * tl.unit_nodes
         per = {
             k: tl.h[lo:hi] * ((v * v) @ weights)
-            for k, v in evaluate(loop, block, eq, node_t, at_nodes).scalars().items()
+            for k, v in evaluate(
+                loop, block, eq, node_t, at_nodes, inputs_from_exosystem(loop, node_t, exo_nodes)
+            )
+            .scalars()
+            .items()
         }
         # the integral from the previous kept sample up to each kept event of the chunk
         # (segments, not a running total: a late window of a decaying e would cancel)

@@ -33,7 +33,7 @@ __all__ = ["Engine", "choose_engine", "simulate"]
 
 Engine = Literal["auto", "exact", "ode", "delay"]
 
-CHUNK = 1 << 14
+CHUNK = 1 << 13
 """Intervals per chunk of a decimated exact run (its memory is a few MB per chunk)."""
 
 
@@ -132,6 +132,19 @@ def _frozen(v: Any) -> NDArray[np.float64]:
     out = np.asarray(v, dtype=float).view()
     out.setflags(write=False)
     return out
+
+
+def _at_nodes(
+    loop: Loop,
+    block: Controller,
+    eq: Callable[[], EquivalentDisturbance],
+    tl: Timeline,
+    traj: Trajectory,
+) -> Signals:
+    """Every signal at the quadrature nodes (the inputs from the exosystem if propagated)."""
+    t = np.asarray(tl.nodes)
+    w = None if traj.exo_at_nodes is None else inputs_from_exosystem(loop, t, traj.exo_at_nodes())
+    return evaluate(loop, block, eq, t, traj.nodes(), w)
 
 
 def _later(compute: Callable[[], Any]) -> Any:
@@ -291,7 +304,7 @@ def simulate(
     if x_h is not None:
         w = inputs_from_exosystem(loop, t, x_h if every else x_h[samples])
     at_t = evaluate(loop, block, eq, t, states, w, defer=True)
-    nodes = NodeSignals(lambda: evaluate(loop, block, eq, np.asarray(tl.nodes), traj.nodes()))
+    nodes = NodeSignals(lambda: _at_nodes(loop, block, eq, tl, traj))
     quad = Quadrature(tl.events[:-1], tl.h, tl.unit_nodes, tl.unit_weights, nodes)
     return _result(loop, block, chosen, eq, t, at_t, states, quad, traj.stats)
 

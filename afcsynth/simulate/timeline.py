@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -95,7 +96,7 @@ def build_timeline(
     n = math.floor(t_final / dt + _SNAP)
     if n > 10_000_000:
         raise RangeError(f"t_final/dt = {t_final / dt:.3g} samples; at most 1e7 are supported.")
-    grid = np.arange(n + 1) * dt
+    grid: NDArray[np.float64] = np.arange(n + 1, dtype=float) * dt
     steps = np.full(n, dt)
     if t_final - grid[-1] > _SNAP * dt:
         grid = np.append(grid, t_final)
@@ -117,6 +118,44 @@ def build_timeline(
     cut_samples = idx[on_grid]
     inserted = extra[~on_grid]
 
+    if inserted.size:
+        times, sample, h, cuts = _merge(grid, steps, inserted, cut_samples)
+    else:  # the usual grid: the events are the samples (no sort, no copies)
+        times, sample, h = grid, np.ones(grid.size, bool), steps
+        cuts = np.unique(np.concatenate(([0, grid.size - 1], cut_samples))).astype(np.intp)
+    if np.any(h <= 0.0):
+        raise RangeError("the event times are not strictly increasing; check the breakpoints.")
+
+    unit_nodes, unit_weights = _unit_rule()
+    modes = np.ones(h.size, bool)
+    if freeze:
+        mids = times[:-1] + 0.5 * h
+        for t0, t1 in freeze:
+            modes &= ~((mids >= t0) & (mids < t1))
+    return Timeline(
+        _frozen(times),
+        _frozen(sample),
+        _frozen(h),
+        _frozen(modes),
+        _frozen(cuts),
+        unit_nodes,
+        unit_weights,
+    )
+
+
+def _frozen(a: NDArray[Any]) -> NDArray[Any]:
+    """``a`` (made here, referenced nowhere else) made read-only in place."""
+    a.setflags(write=False)
+    return a
+
+
+def _merge(
+    grid: NDArray[np.float64],
+    steps: NDArray[np.float64],
+    inserted: NDArray[np.float64],
+    cut_samples: NDArray[np.intp],
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.intp]]:
+    """Events, sample flags, interval lengths and cut indices with extra events inserted."""
     times = np.concatenate((grid, inserted))
     sample = np.concatenate((np.ones(grid.size, bool), np.zeros(inserted.size, bool)))
     gidx = np.concatenate((np.arange(grid.size), np.full(inserted.size, -1)))
@@ -126,24 +165,7 @@ def build_timeline(
     order = np.argsort(times, kind="stable")
     times, sample, gidx, is_cut = times[order], sample[order], gidx[order], is_cut[order]
     is_cut[0] = is_cut[-1] = True
-
     h = np.diff(times)
     both = sample[:-1] & sample[1:]
     h[both] = steps[gidx[:-1][both]]
-    if np.any(h <= 0.0):
-        raise RangeError("the event times are not strictly increasing; check the breakpoints.")
-
-    unit_nodes, unit_weights = _unit_rule()
-    mids = times[:-1] + 0.5 * h
-    modes = np.ones(mids.size, bool)
-    for t0, t1 in freeze:
-        modes &= ~((mids >= t0) & (mids < t1))
-    return Timeline(
-        readonly(times),
-        readonly(sample, bool),
-        readonly(h),
-        readonly(modes, bool),
-        readonly(np.flatnonzero(is_cut), np.intp),
-        unit_nodes,
-        unit_weights,
-    )
+    return times, sample, h, np.flatnonzero(is_cut).astype(np.intp)
