@@ -6,10 +6,18 @@ from an initial state), so it too is exact between samples; both are compared wi
 independent reference, ``scipy.linalg.expm(A_S t) S0`` evaluated directly at 200 times
 spread over the horizon. Cases: Example 4.3 (100 s, dt = 0.01 s, the placement gain) and
 the two real plants of this wave (0.5 s, dt = 1e−4 s, their spec's DOB-AFC).
+
+Also measured per case: what a block-diagonalisation of the step matrix would cost before
+propagating anything (``scipy.linalg.schur`` of the augmented generator, the first step of
+any Bavely–Stewart / bdschur scheme) against the doubling propagation it would replace.
+``--long``: one 10⁶-step run of Example 4.3 with ``decimate=1000`` (CPU time, tracemalloc
+peak) against ``forced_response`` over the same 10⁶ steps.
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -18,7 +26,7 @@ from scipy.linalg import expm
 import afcsynth as afc
 from afcsynth.simulate import Loop
 from afcsynth.simulate.engine_exact import closed_loop_matrices
-from benchmarks.common import cpu_time, median_time
+from benchmarks.common import median_time
 
 CASES = (
     ("Example 4.3", "4.3", 100.0, 0.01),
@@ -103,14 +111,26 @@ def run_case(spec: str, t_final: float, dt: float, repeats: int = 5) -> dict[str
         assert traj.exo_at_events is not None  # the exosystem propagated with the loop
         return traj.at_events @ c_e[:n] + traj.exo_at_events @ c_e[n:]
 
+    from scipy.linalg import schur
+
+    from afcsynth.simulate.engine_exact import _run_states, _Steps
+
+    tl = build_timeline(t_final, dt, loop.exo.breakpoints(t_final), block.freeze)
+    steps = _Steps(loop, block, tl)
+    states = np.zeros((tl.h.size + 1, steps.na))
+    states[0, : steps.ns] = s0
+    generator = steps._gens[True][0]
+
+    def doubling() -> None:  # the products of the propagation, squarings included
+        steps._squares.clear()
+        _run_states(steps, 0, states)
+
     t_fr, fr = median_time(forced, repeats=repeats)
     t_ex, res = median_time(exact, repeats=repeats)
     t_en, e_engine = median_time(engine, repeats=repeats)
-    c_fr, c_ex, c_en, c_all = (
-        cpu_time(forced, repeats),
-        cpu_time(exact, repeats),
-        cpu_time(engine, repeats),
-        cpu_time(every_signal, repeats),
+    c_fr, c_ex, c_en, c_all, c_schur, c_doubling = interleaved_cpu_times(
+        [forced, exact, engine, every_signal, lambda: schur(generator * dt), doubling],
+        3 * repeats,
     )
     check = np.unique(np.linspace(0, t.size - 1, 200).astype(int))
     ref = np.array([c_e @ (expm(a_s * t[i]) @ s0) for i in check])
@@ -132,6 +152,61 @@ def run_case(spec: str, t_final: float, dt: float, repeats: int = 5) -> dict[str
         "err_exact": float(np.max(np.abs(np.asarray(res.e)[check] - ref))) / scale,
         "err_forced": float(np.max(np.abs(np.asarray(fr.outputs).ravel()[check] - ref))) / scale,
         "same_grid": bool(np.allclose(res.t, t, rtol=0, atol=1e-9 * dt)),
+        "augmented_order": int(steps.na),
+        "cpu_schur": c_schur,
+        "cpu_doubling": c_doubling,
+    }
+
+
+def interleaved_cpu_times(fns: list[Callable[[], Any]], repeats: int) -> list[float]:
+    """The least CPU time of each function over ``repeats`` rounds, the functions run in
+    turn within each round: a change of the machine's load during the measurement then
+    affects all of them alike, so their ratios are those of one run."""
+    best = [float("inf")] * len(fns)
+    for _ in range(repeats):
+        for i, fn in enumerate(fns):
+            t0 = time.process_time()
+            fn()
+            best[i] = min(best[i], time.process_time() - t0)
+    return best
+
+
+def run_long(steps: int = 1_000_000, decimate: int = 1000) -> dict[str, Any]:
+    """Example 4.3 over ``steps`` steps of 0.01 s kept every ``decimate``-th sample: CPU
+    time and tracemalloc peak, against ``forced_response`` over the same steps."""
+    import tracemalloc
+
+    import control
+
+    problem = afc.load_spec("4.3")
+    design = design_for(problem)
+    t_final = steps * 0.01
+    tracemalloc.start()
+    c0 = time.process_time()
+    res = afc.simulate(problem, design, t_final=t_final, dt=0.01, decimate=decimate)
+    cpu = time.process_time() - c0
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    a_s, c_e, s0 = autonomous_loop(problem, design)
+    sys = control.ss(a_s, np.zeros((a_s.shape[0], 1)), c_e[None, :], [[0.0]])
+    t = np.arange(steps + 1) * 0.01
+    tracemalloc.start()
+    c0 = time.process_time()
+    fr = control.forced_response(sys, t, 0.0, X0=s0)
+    cpu_fr = time.process_time() - c0
+    peak_fr = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    e_fr = np.asarray(fr.outputs).ravel()[::decimate]
+    return {
+        "steps": steps,
+        "decimate": decimate,
+        "kept_samples": int(res.t.size),
+        "cpu": cpu,
+        "peak_mb": peak / 1e6,
+        "cpu_forced": cpu_fr,
+        "peak_forced_mb": peak_fr / 1e6,
+        "max_diff_e": float(np.max(np.abs(np.asarray(res.e) - e_fr))),
+        "rms_e": res.rms("e"),
     }
 
 
@@ -148,12 +223,16 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--case", default=None)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--long", action="store_true", help="only the 10^6-step decimated run")
     args = ap.parse_args(argv)
-    out = {
-        name: run_case(spec, tf, dt, args.repeats)
-        for name, spec, tf, dt in CASES
-        if args.case in (None, name)
-    }
+    if args.long:
+        out = {"long run": run_long()}
+    else:
+        out = {
+            name: run_case(spec, tf, dt, args.repeats)
+            for name, spec, tf, dt in CASES
+            if args.case in (None, name)
+        }
     if args.json:
         print(json.dumps(out))
         return

@@ -66,26 +66,30 @@ def test_engine_quick_against_forced_response() -> None:
     row = _bench("exo_sim_bench", "--case", "Example 4.3", "--repeats", "3")["Example 4.3"]
     assert row["err_engine"] < 1e-12 and row["err_exact"] < 1e-12
     assert row["err_forced"] < 1e-12  # the comparison is at equal accuracy
-    assert row["cpu_engine_speedup"] > 1.0, row
-
-
-_OPEN_ENGINE_TARGET = pytest.mark.xfail(
-    reason="issue 18 open: on the 37- and 49-state real plants forced_response's per-step "
-    "cost is also one n×n mat-vec; measured 2.5–2.65× (idle), target 3×",
-    strict=False,
-)
+    assert row["cpu_engine_speedup"] > 1.5, row  # measured 8.6–12.7× under load 6–16
+    assert row["cpu_speedup"] > 1.0, row  # simulate(): measured 5.3–9.1×
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "case",
-    [pytest.param(c, id=c[0], marks=() if c[0] == "Example 4.3" else _OPEN_ENGINE_TARGET)
-     for c in exo_sim_bench.CASES],
-)  # fmt: skip
+@pytest.mark.parametrize("case", exo_sim_bench.CASES, ids=[c[0] for c in exo_sim_bench.CASES])
 def test_engine_target_against_forced_response(case: tuple[str, str, float, float]) -> None:
+    """Issue 18 item 5: the engine and the whole simulate() call ≥ 3× forced_response with
+    the exosystem in its model, at equal accuracy, CPU times interleaved in one run."""
     row = _bench("exo_sim_bench", "--case", case[0], "--repeats", "7")[case[0]]
     assert row["err_engine"] <= max(2.0 * row["err_forced"], 1e-12)
+    assert row["err_exact"] <= max(2.0 * row["err_forced"], 1e-12)
     assert row["cpu_engine_speedup"] >= 3.0, row
+    assert row["cpu_speedup"] >= 3.0, row
+
+
+@pytest.mark.slow
+def test_a_million_steps_against_forced_response() -> None:
+    """10⁶ steps kept every 1000th: far less memory and time than forced_response, which
+    keeps every state, and the same error signal at the kept samples."""
+    row = _bench("exo_sim_bench", "--long")["long run"]
+    assert row["kept_samples"] == 1001 and row["peak_mb"] < 100.0, row
+    assert row["max_diff_e"] < 1e-9, row
+    assert row["cpu"] < row["cpu_forced"] and row["peak_mb"] < row["peak_forced_mb"], row
 
 
 # ---------------------------------------------------------------------- Monte Carlo

@@ -23,6 +23,7 @@ from afcsynth import synthesis as syn
 from afcsynth.controllers.from_spec import dob_afc_from_gain
 from afcsynth.simulate import Loop
 from afcsynth.simulate.engine_exact import iter_exact, propagate_exact
+from afcsynth.simulate.result import Deferred
 from afcsynth.simulate.timeline import build_timeline
 from benchmarks.exo_sim_bench import autonomous_loop, design_for
 
@@ -116,3 +117,79 @@ def test_a_million_steps_in_constant_memory(example_43) -> None:
     tracemalloc.stop()
     assert res.t.size == 1001 and peak < 100e6, peak
     assert sys.getsizeof(res.e) < 20_000
+
+
+# ---------------------------------------------------------------- doubling, deferral, inputs
+def test_doubling_equals_one_step_at_a_time(example_43) -> None:
+    """Rows [2^b, 2^(b+1)) from rows [0, 2^b) and M^(2^b): the same states as m mat-vecs."""
+    from afcsynth.simulate.engine_exact import _run_states, _Steps
+
+    problem, design = example_43
+    loop = Loop.from_problem(problem)
+    block = dob_afc_from_gain(design.model, design)
+    tl = build_timeline(10.0, 0.01, loop.exo.breakpoints(10.0), block.freeze)
+    steps = _Steps(loop, block, tl)
+    out = np.zeros((1001, steps.na))
+    out[0, : steps.ns] = np.concatenate((loop.side.z0, block.initial_state(), loop.exo.harmonic.x0))
+    ref = out.copy()
+    for k in range(1000):
+        ref[k + 1] = steps.full[0] @ ref[k]
+    _run_states(steps, 0, out)
+    scale = np.max(np.abs(ref))
+    assert np.max(np.abs(out - ref)) / scale < 1e-13
+
+
+def test_deferred_estimates_equal_a_direct_evaluation(example_43) -> None:
+    """d̂1, θ̂ (eq. 4.26), d1 and θ are computed on first read; they equal the block's own
+    estimates and the loop's d1 evaluated from the result's states."""
+    problem, design = example_43
+    res = afc.simulate(problem, design, t_final=20.0)
+    assert isinstance(res.__dict__["_value_theta_hat"], Deferred)
+    xc = np.asarray(res.controller_state)
+    est = res.controller.estimates(res.t, xc, res.e_m)
+    np.testing.assert_array_equal(res.d_hat, est.d_hat)
+    np.testing.assert_array_equal(res.theta_hat, est.theta_hat)
+    eq = res.loop.equivalent_disturbance(res.controller.basis)
+    assert res.d1_kind == eq.kind == "input"  # d enters at the input: d1 = d
+    np.testing.assert_array_equal(res.theta, eq.theta)
+    d1 = eq.value(res.t)  # the signal itself; res.d1 = d read from the exosystem
+    assert np.max(np.abs(res.d1 - d1)) <= 1e-13 * np.max(np.abs(d1))
+    np.testing.assert_array_equal(res.d_error, res.d1 - res.d_hat)
+    assert not res.theta_hat.flags.writeable and res.theta_hat is res.theta_hat
+
+
+@pytest.mark.parametrize(
+    ("spec", "t_final", "dt"),
+    [("4.3", 100.0, 0.01), ("afcsynth/examples/hdd_track_following.toml", 0.5, 1e-4)],
+)
+def test_fourier_inputs_from_the_exosystem_equal_the_signals(
+    spec: str, t_final: float, dt: float
+) -> None:
+    """The exact engine reads d (and r) at the samples as W x_h of the propagated
+    exosystem; they equal the signals evaluated directly to the propagation's rounding
+    (measured 9e-12 relative over 5000 steps of the disk drive's runout, 120–360 Hz)."""
+    problem = afc.load_spec(spec)
+    res = afc.simulate(problem, design_for(problem), t_final=t_final, dt=dt)
+    d = res.loop.disturbance.value(res.t)
+    assert np.max(np.abs(res.d - d)) <= 3e-11 * np.max(np.abs(d))
+    q = res.quadrature  # at the quadrature nodes too (the RMS reads them)
+    at_nodes = res.loop.disturbance.value(q.starts[:, None] + q.lengths[:, None] * q.unit_nodes)
+    assert np.max(np.abs(q.values["d"] - at_nodes)) <= 3e-11 * np.max(np.abs(d))
+
+
+def test_the_usual_grid_is_the_general_partition_without_insertions() -> None:
+    """No breakpoint off the grid: the events are the samples themselves; the general
+    merge (sort, interval lengths) gives the same partition."""
+    from afcsynth.simulate.timeline import _merge
+
+    tl = build_timeline(3.0, 0.01, np.array([1.0]), ((2.0, 2.5),))
+    grid = np.asarray(tl.events)
+    times, sample, h, cuts = _merge(
+        grid, np.full(grid.size - 1, 0.01), np.zeros(0), np.array([100, 200, 250])
+    )
+    np.testing.assert_array_equal(times, tl.events)
+    np.testing.assert_array_equal(sample, tl.is_sample)
+    np.testing.assert_array_equal(h, tl.h)
+    np.testing.assert_array_equal(cuts, tl.cuts)
+    assert np.all(tl.h == 0.01) and tl.cuts.tolist() == [0, 100, 200, 250, 300]
+    assert int(np.sum(~tl.adapting)) == 50

@@ -210,12 +210,6 @@ class SimResult:
         sel = (self.t >= lo) & (self.t <= hi)
         return float(np.max(np.abs(s[sel])))
 
-    def __getstate__(self) -> dict[str, Any]:
-        """The fields with the deferred ones computed (a closure does not pickle)."""
-        for name in LAZY_FIELDS:
-            getattr(self, name)
-        return dict(self.__dict__)
-
     def _repr_html_(self) -> str:
         """The Jupyter view: a table of the key numbers and a small embedded figure
         (:func:`afcsynth.report.notebook.simulation_view`)."""
