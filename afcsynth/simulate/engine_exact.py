@@ -9,11 +9,14 @@ inputs. On an interval free of breakpoints p(t) = p_k + m_k (t − t_k) exactly,
 maps the augmented state a_k = (S_k, p_k, m_k) to a_{k+1} with no step-size tolerance
 involved (the first-order-hold form of the matrix-exponential method). Between two
 breakpoints the augmented state is autonomous, a_{k+j} = M_h^j a_k, so a run of m equal
-steps needs no loop over its steps: with q ≈ √m the powers M^0 … M^{q−1} (q products)
-and the block starts a_{k+iq} = (M^q)^i a_k (m/q mat-vecs) give every state of the run in
-one batched product. One matrix is computed per distinct (interval length, adaptation
-mode) and reused, plus one per quadrature-node fraction for the RMS quadrature; the
-states at the nodes are one batched product per step matrix as well.
+steps needs no loop over its steps: by doubling, rows [2^b, 2^(b+1)) of the run's state
+array are rows [0, 2^b) times (M^(2^b))ᵀ — log₂ m products written in place, and log₂ m
+squarings cached per step matrix (:func:`_run_states`). One matrix is computed per
+distinct (interval length, adaptation mode) and reused, plus one per quadrature-node
+fraction for the RMS quadrature; the states at the nodes, the exosystem's included, are
+one batched product per step matrix as well. (A block diagonalisation of M was measured
+and not adopted: its real-Schur set-up alone costs about half the doubling products here,
+and the states at every sample cost n² per step again; docs/performance.md.)
 
 :func:`iter_exact` yields the trajectory in chunks of events (constant memory for any
 horizon; :func:`afcsynth.simulate.simulate` with ``decimate`` keeps only what it needs);
