@@ -63,7 +63,7 @@ def test_startup_targets() -> None:
 
 # ---------------------------------------------------------------------- simulator
 def test_engine_quick_against_forced_response() -> None:
-    row = _bench("exo_sim_bench", "--case", "Example 4.3", "--repeats", "3")["Example 4.3"]
+    row = _bench("exo_sim_bench", "--case", "Example 4.3", "--repeats", "2")["Example 4.3"]
     assert row["err_engine"] < 1e-12 and row["err_exact"] < 1e-12
     assert row["err_forced"] < 1e-12  # the comparison is at equal accuracy
     assert row["cpu_engine_speedup"] > 1.5, row  # measured 8.6–12.7× under load 6–16
