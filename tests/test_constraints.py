@@ -95,9 +95,14 @@ def test_impossible_constraints_are_refused_with_the_reason(m43, options, words)
         afc.synthesis.hinf(m43, **options)
 
 
-def test_constraints_with_a_weight_are_refused_plainly(m43) -> None:
-    with pytest.raises(afc.RangeError, match="without a weight"):
-        afc.synthesis.hinf(m43, weight=([0.4, 0.4], [1.0, 2.0]), pole_radius=2.0)
+def test_impossible_constraints_with_a_weight_are_refused_with_the_reason(m43) -> None:
+    # the weighted descent takes the constraints (tests/test_weighted_synthesis.py); what
+    # no gain can meet is refused before any solve, as without a weight
+    w = ([0.4, 0.4], [1.0, 2.0])
+    with pytest.raises(afc.RangeError, match="at or below the decay rate"):
+        afc.synthesis.hinf(m43, weight=w, decay=0.5, pole_radius=0.4)
+    with pytest.raises(afc.RangeError, match="‖P̄1 K_L‖∞ ≥ 1"):
+        afc.synthesis.hinf(m43, weight=w, noise_gain=0.9)
 
 
 @pytest.mark.slow

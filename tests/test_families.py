@@ -184,7 +184,7 @@ def test_verify_family_cli_on_the_converter(
     assert main(["verify", "grid_lcl_family", "--design", str(out), "--family", str(bad)]) == 2
 
 
-def _end_to_end(name: str, order: int) -> None:
+def _end_to_end(name: str, order: int) -> syn.GainDesign:
     prob = afc.load_spec(name)
     model = prob.model()
     fam = PlantFamily.from_spec(prob.stable_plant, prob.uncertainty.family)
@@ -199,15 +199,25 @@ def _end_to_end(name: str, order: int) -> None:
     weight = uset.weight
     assert weight is not None
     design = syn.design(model, "hinf", weight=weight.to_tf())
-    assert design.certified
+    cert = design.certificate
+    assert design.certified and cert is not None and cert.formulation == "weighted"
+    assert afc.verify_certificate(cert).success  # the rigorous check, re-run here
     small_gain = uset.small_gain_index(design.K_L)[0]
-    assert small_gain < 1.0  # ‖W K_L‖∞ < 1 for the family's own W
+    assert small_gain < cert.gamma < 1.0  # ‖W K_L‖∞ < 1 for the family's own W, certified
     rep = verify_family(
         model, design.L, fam, _base_loop(prob, model), uncertainty=uset,
         t_final=prob.simulation.t_final, method="hinf",
     )  # fmt: skip
-    for m in rep.members:
+    assert rep.small_gain == pytest.approx(small_gain, rel=1e-9)
+    assert f"||W K_L||inf = {small_gain:.6g}" in rep.summary()  # the margin is reported
+    k_l = control.ss(*model.observer_matrices(design.L))
+    for m, delta in zip(rep.members, fam.deltas(), strict=True):
         assert m.abscissa < 0 and m.kl_delta < 1.0 and m.success, m
+        # the loop K_L–Δ_i closed here by python-control, either sign: stable eigenvalues
+        for sign in (1, -1):
+            loop = control.feedback(k_l, delta.to_ss(), sign=sign)
+            assert np.max(np.linalg.eigvals(loop.A).real) < 0, (m.name, sign)
+    return design
 
 
 def test_converter_family_weighted_design_end_to_end() -> None:
@@ -215,13 +225,11 @@ def test_converter_family_weighted_design_end_to_end() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="open (issue 15): the weighted descent reaches ||W K_L||inf = 0.07 on the disk-drive "
-    "family but its full-P certificate (36-state Δ fit, order-2 W) fails the rigorous check",
-    strict=True,
-)
 def test_disk_drive_family_weighted_design_end_to_end() -> None:
-    _end_to_end("hdd_family", 2)
+    """Issue 15's check on the disk drive (was a strict xfail: the fitted W's companion
+    realisation left the full-P proof inaccurate; the cascade is now balanced)."""
+    design = _end_to_end("hdd_family", 2)
+    assert design.certificate.gamma == pytest.approx(0.0705427, rel=1e-4)
 
 
 def test_study_tradeoff_cli_on_any_spec(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -7,6 +7,7 @@ gain can beat), and the block-diagonal SDP, which is no better than the product 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import control
@@ -14,11 +15,14 @@ import numpy as np
 import pytest
 
 import afcsynth as afc
-from afcsynth.lti import weight_matrices
+from afcsynth.lti import frequency_response, weight_matrices
+from afcsynth.synthesis import weighted as wtd
 from afcsynth.synthesis.hinf_design import _weighted_fallback, sdp_cost, weighted_floor
 from afcsynth.synthesis.lmi import hinf_sdp
 
 W43 = ([0.4, 0.4], [1.0, 2.0])  # 0.4 (s + 1)/(s + 2)
+# the order-2 W fitted from the disk-drive family (tests/test_families.py), to 9 digits
+W_HDD = ([3.20212851, 4.35874425e6, 1.48328302e8], [1.0, 5725.75741, 3.36498478e8])
 
 
 def _converter(unit: float = 1.0) -> tuple[afc.DisturbanceModel, tuple[list[float], list[float]]]:
@@ -75,28 +79,88 @@ def test_block_diagonal_sdp_is_about_the_product_bound() -> None:
     assert _independent(d, weight) < 0.8 * d.certificate.gamma
 
 
-@pytest.mark.slow
-def test_seconds_and_milliseconds_give_the_same_weighted_bound() -> None:
+def _example_4_3_in(unit: float) -> afc.DisturbanceModel:
+    m = afc.load_spec("4.3").model()
+    pl, b = m.plant, m.basis
+    return afc.reparameterize(
+        afc.Plant(pl.A * unit, pl.B * unit, pl.C, D=pl.D),
+        afc.HarmonicBasis(b.period / unit, b.harmonics, b.dc),
+    )
+
+
+def test_seconds_and_milliseconds_give_the_same_weighted_bound_on_the_converter() -> None:
     out = []
     for unit in (1.0, 1e-3):
         m, weight = _converter(unit)
-        out.append(afc.synthesis.hinf(m, weight=weight, decay=2 * math.pi * 5 * unit))
-    s, ms = (d.certificate.gamma for d in out)
-    # the descent is local and its SDPs have non-unique optima: the two runs follow
-    # slightly different paths to the floor (see docs/synthesis.md): 0.163772 vs 0.163666
-    assert ms == pytest.approx(s, rel=2e-3)
-    m = afc.load_spec("4.3").model()
-    pl, b = m.plant, m.basis
-    ms_model = afc.reparameterize(
-        afc.Plant(pl.A * 1e-3, pl.B * 1e-3, pl.C, D=pl.D),
-        afc.HarmonicBasis(b.period * 1e3, b.harmonics, b.dc),
-    )
+        d = afc.synthesis.hinf(m, weight=weight, decay=2 * math.pi * 5 * unit)
+        cd = wtd.cascade_data(m, weight_matrices(weight), canonical_data=True)
+        out.append((d, cd))
+    (s, cd_s), (ms, cd_ms) = out
+    # the canonical scaled data (what every SDP of the descent sees) are the same numbers
+    for field in ("a", "c", "f", "aw", "bw", "cw", "dw"):
+        np.testing.assert_array_equal(getattr(cd_s, field), getattr(cd_ms, field))
+    assert s.diagnostics.extra["history"] == ms.diagnostics.extra["history"]
+    g_s, g_ms = s.certificate.gamma, ms.certificate.gamma
+    assert abs(g_s - g_ms) / g_s < 1e-6  # 3e−15 in one run (4e−4 before: issue 15)
+    # the same gain: L_d(ms) = L_d(s)·1e−3 (x_d keeps its units, time is 10³ slower)
+    np.testing.assert_allclose(ms.L, s.L * 1e-3, rtol=1e-9)
+    true_s, true_ms = _independent(s, _converter()[1]), _independent(ms, _converter(1e-3)[1])
+    assert abs(true_s - true_ms) / true_s < 1e-6
+    assert g_s == pytest.approx(true_s * 1.01, rel=1e-9)
+
+
+def test_seconds_and_milliseconds_give_the_same_weighted_bound_on_example_4_3() -> None:
+    m, ms_model = _example_4_3_in(1.0), _example_4_3_in(1e-3)
     w_ms = ([0.4, 0.4e-3], [1.0, 2e-3])  # 0.4 (s + 1)/(s + 2) with s in 1/ms
-    s43 = afc.synthesis.hinf(m, weight=W43, decay=0.05).certificate.gamma
-    ms43 = afc.synthesis.hinf(ms_model, weight=w_ms, decay=0.05e-3).certificate.gamma
-    # 0.485691 vs 0.485655 in one run, 0.486102 vs 0.485888 in another (4.4e-4): the same
-    # non-unique analysis step; issue 15 asks for 1e-6, which this descent does not reach
-    assert ms43 == pytest.approx(s43, rel=2e-3)
+    s43 = afc.synthesis.hinf(m, weight=W43, decay=0.05)
+    ms43 = afc.synthesis.hinf(ms_model, weight=w_ms, decay=0.05e-3)
+    g_s, g_ms = s43.certificate.gamma, ms43.certificate.gamma
+    assert abs(g_s - g_ms) / g_s < 1e-6  # 1.5e−15 in one run (4.4e−4 before)
+    assert g_s == pytest.approx(1.01 * _independent(s43, W43), rel=1e-9)
+    assert afc.verify_certificate(ms43.certificate).success
+
+
+def test_canonical_rounding_is_exact_and_absorbs_rounding_noise() -> None:
+    x = np.array([[3.0, -1e-17], [0.1, 2.0 / 3.0]])
+    y = wtd.canonical(x)
+    step = 2.0 ** (2 - wtd.CANON_BITS)  # 2² ≥ max|x| = 3
+    assert np.all(np.abs(y - x) <= step / 2) and y[0, 1] == 0.0
+    assert np.all(np.round(y / step) * step == y)  # on the grid exactly
+    np.testing.assert_array_equal(wtd.canonical(x * (1 + 1e-14)), y)
+    np.testing.assert_array_equal(wtd.canonical(np.zeros(3)), np.zeros(3))
+
+
+def test_weight_is_balanced_in_the_scaled_cascade() -> None:
+    """The disk drive's fitted W as a transfer function: a companion realisation with
+    entries up to 3.4·10⁸, where the full-P proof failed (the old xfail of issue 15)."""
+    m = afc.load_spec("hdd_family").model()
+    cd = wtd.cascade_data(m, weight_matrices(W_HDD))
+    sys = control.ss(cd.aw, cd.bw, cd.cw, cd.dw)
+    wc, wo = control.gram(sys, "c"), control.gram(sys, "o")
+    np.testing.assert_allclose(wc, wo, atol=1e-12 * np.max(wc))
+    np.testing.assert_allclose(wc, np.diag(np.diag(wc)), atol=1e-12 * np.max(wc))
+    assert np.all(cd.bw > 0) and np.max(np.abs(cd.aw)) < 10
+    # the same W: scaled back (t' = ω_s t, output / c) it has the user's response
+    w = np.array([100.0, 2000.0, 2e4])
+    mine = frequency_response((cd.aw, cd.bw, cd.cw, cd.dw), w / cd.omega) * cd.c_scale
+    np.testing.assert_allclose(mine, frequency_response(weight_matrices(W_HDD), w), rtol=1e-10)
+
+
+def test_disk_drive_weighted_design_certified_on_the_nominal_model() -> None:
+    """The quick slice of the disk-drive end-to-end test: the fitted W (coefficients
+    pinned), the nominal model; the certificate passes the rigorous check."""
+    m = afc.load_spec("hdd_family").model()
+    d = afc.synthesis.hinf(m, weight=W_HDD)
+    cert = d.certificate
+    assert d.certified and cert.formulation == "weighted"
+    report = afc.verify_certificate(cert)
+    assert report.success and report.margins["lambda_max_lmi"] < 0
+    floor = weighted_floor(m, weight_matrices(W_HDD))
+    true = _independent(d, W_HDD)
+    assert floor == pytest.approx(0.069843848, rel=1e-6)
+    assert floor <= true < floor * (1 + 1e-5)  # the descent reaches the floor
+    assert cert.gamma == pytest.approx(0.0705427, rel=1e-5) and cert.gamma < 1
+    assert d.spectral_abscissa < 0
 
 
 def test_product_bound_is_reported_as_what_it_is() -> None:
@@ -117,3 +181,65 @@ def test_sdp_cost_refuses_many_harmonics_and_points_to_hinf_fast() -> None:
     big = afc.reparameterize(plant, afc.HarmonicBasis(10.0, 41))
     with pytest.raises(afc.RangeError, match="hinf_fast"):
         afc.synthesis.hinf(big, decay=0.1)
+
+
+# ---------------------------------------------------------------- constraints with a weight
+P1_43 = control.tf([1.0, 2.0, -24.0], [1.0, 9.0, 26.0, 24.0])  # Example 4.3's P1, by hand
+
+
+def _poles_by_hand(m: afc.DisturbanceModel, gain: np.ndarray) -> np.ndarray:
+    return np.linalg.eigvals(m.A_d - gain @ m.C_d)
+
+
+@pytest.fixture(scope="module")
+def free_43() -> afc.synthesis.GainDesign:
+    """The unconstrained weighted design of Example 4.3 (γ = 0.48575, max |λ| = 1.767)."""
+    return afc.synthesis.hinf(afc.load_spec("4.3").model(), weight=W43, decay=0.05)
+
+
+@pytest.mark.parametrize("radius", [2.0, 1.5])
+def test_pole_radius_with_a_weight_keeps_the_poles_and_only_raises_the_bound(
+    free_43: afc.synthesis.GainDesign, radius: float
+) -> None:
+    m = free_43.model
+    d = afc.synthesis.hinf(m, weight=W43, decay=0.05, pole_radius=radius)
+    cert = d.certificate
+    assert d.certified and cert.formulation == "weighted"
+    assert cert.constraints == {"pole_radius": radius}
+    assert afc.verify_certificate(cert).success
+    poles = _poles_by_hand(m, d.L)
+    assert np.max(np.abs(poles)) < radius and np.max(poles.real) < -0.05
+    assert cert.gamma >= free_43.certificate.gamma  # 0.48590 (r = 2), 0.63205 (r = 1.5)
+    assert cert.gamma == pytest.approx(1.01 * _independent(d, W43), rel=1e-9)
+    # the claim is re-checked by the verifier: the same certificate claiming a radius
+    # below the fastest pole fails
+    bad = dataclasses.replace(cert, constraints={"pole_radius": 1.0}, sha256=None)
+    assert not afc.verify_certificate(bad).success
+
+
+def test_noise_gain_with_a_weight_holds_by_an_independent_norm(
+    free_43: afc.synthesis.GainDesign,
+) -> None:
+    m = free_43.model
+    assert afc.hinf_norm(P1_43 * free_43.K_L)[0] > 1.3  # 1.39: the bound below is active
+    d = afc.synthesis.hinf(m, weight=W43, decay=0.05, noise_gain=1.2)
+    assert d.certified and d.certificate.constraints == {"noise_gain": 1.2}
+    assert afc.hinf_norm(P1_43 * d.K_L)[0] < 1.2  # 1.089
+    assert d.certificate.gamma >= free_43.certificate.gamma  # 0.61087
+    assert d.diagnostics.extra["constraint_values"]["noise_gain"] == pytest.approx(
+        afc.hinf_norm(P1_43 * d.K_L)[0], rel=1e-6
+    )
+
+
+def test_gain_bound_with_a_weight(free_43: afc.synthesis.GainDesign) -> None:
+    assert np.linalg.norm(free_43.L) > 2.0  # 2.38
+    d = afc.synthesis.hinf(free_43.model, weight=W43, decay=0.05, gain_bound=0.5)
+    assert d.certified and np.linalg.norm(d.L) < 0.5
+    assert d.certificate.gamma >= free_43.certificate.gamma  # 0.48627
+
+
+def test_a_radius_no_start_meets_is_refused_with_the_reason(
+    free_43: afc.synthesis.GainDesign,
+) -> None:
+    with pytest.raises(afc.SynthesisError, match="no start meets the constraints"):
+        afc.synthesis.hinf(free_43.model, weight=W43, decay=0.05, pole_radius=0.3)

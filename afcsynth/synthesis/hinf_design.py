@@ -21,13 +21,15 @@ from afcsynth.certificate import Certificate, verify_certificate
 from afcsynth.errors import InfeasibleBoundError, RangeError, SynthesisError
 from afcsynth.plant import weight_matrices
 from afcsynth.reparam import DisturbanceModel
+from afcsynth.synthesis import regions as rg
 from afcsynth.synthesis import weighted as wtd
 from afcsynth.synthesis._common import DEFAULT_BACKOFF, STRICTNESS
 from afcsynth.synthesis.cascade import cascade_certificate
 from afcsynth.synthesis.fast import hinf_fast
 from afcsynth.synthesis.lmi import Formulation, hinf_sdp
-from afcsynth.synthesis.regions import make_constraints
+from afcsynth.synthesis.regions import DesignConstraints, make_constraints
 from afcsynth.synthesis.result import Diagnostics, GainDesign, Status
+from afcsynth.synthesis.weighted_cert import certify_cascade
 
 __all__ = ["MAX_SDP_STATES", "SdpCost", "hinf", "sdp_cost", "weighted_floor"]
 
@@ -73,7 +75,9 @@ def hinf(
     Constraints (keyword options, :mod:`afcsynth.synthesis.regions`): ``pole_radius``,
     ``damping``, ``noise_gain`` and ``gain_bound`` are imposed as LMIs on the common P
     (conservative: the bound can only rise), re-checked on the gain, and recorded in
-    ``diagnostics.extra["constraint_values"]``. Not with a weight (yet).
+    ``diagnostics.extra["constraint_values"]``. With a weight, they are imposed in every
+    gain step of the descent through their own Lyapunov matrices, from a start that meets
+    them, and claimed in the certificate (re-checked by the verifier).
     Before solving, :func:`sdp_cost` refuses models above :data:`MAX_SDP_STATES`.
 
     Parameters
@@ -128,11 +132,6 @@ def hinf(
     )  # fmt: skip
     sdp_cost(model, weight=None if weight is None else weight_matrices(weight), refuse=True)
     if weight is not None:
-        if limits is not None:
-            raise RangeError(
-                "hinf() takes the constraints pole_radius, damping, noise_gain, gain_bound "
-                "without a weight only (not implemented for the weighted descent yet)."
-            )
         if beta is not None:
             raise RangeError(
                 "give either beta or weight to hinf(), not both "
@@ -140,9 +139,9 @@ def hinf(
             )
         w = weight_matrices(weight)
         try:
-            return _hinf_weighted(model, w, decay, positive("backoff", backoff))
+            return _hinf_weighted(model, w, decay, positive("backoff", backoff), limits=limits)
         except SynthesisError as exc:
-            if exc.status not in _RECOVERABLE:
+            if exc.status not in _RECOVERABLE or limits is not None:
                 raise
             return _weighted_fallback(model, decay, w, backoff, exc)
     try:
@@ -327,6 +326,36 @@ def _closed_form_fallback(
     return GainDesign(model, fast.L, "hinf", params, diag, cert)
 
 
+def _weighted_start(
+    model: DisturbanceModel,
+    weight: tuple[NDArray[np.float64], ...],
+    alpha: float,
+    backoff: float,
+    limits: DesignConstraints | None,
+) -> tuple[NDArray[np.float64], str]:
+    """The descent's start L_d: it must meet the constraints (or the design is refused)."""
+    alpha_start = alpha or 1e-3 * model.basis.fundamental
+    try:
+        gain = hinf_fast(model, decay=alpha_start, backoff=backoff).L
+        origin = "closed-form shifted design"
+    except SynthesisError:
+        gain = hinf_sdp(model, weight=weight, decay=alpha or None, backoff=backoff).L
+        origin = "block-diagonal weighted SDP"
+    if limits is None or not rg.check_constraints(model, gain, limits)[1]:
+        return gain, origin
+    why = "; ".join(rg.check_constraints(model, gain, limits)[1])
+    try:
+        design = hinf_sdp(model, decay=alpha_start, backoff=backoff, limits=limits)
+    except SynthesisError as exc:
+        raise SynthesisError(
+            f"hinf(weight=W) with {limits.to_dict()}: no start meets the constraints (the "
+            f"closed-form design fails them: {why}; the unweighted constrained design "
+            f"failed: {exc}). Relax a constraint or the decay.",
+            exc.status,
+        ) from exc
+    return design.L, "unweighted constrained LMI design"
+
+
 def _hinf_weighted(
     model: DisturbanceModel,
     weight: tuple[NDArray[np.float64], ...],
@@ -334,13 +363,17 @@ def _hinf_weighted(
     backoff: float,
     *,
     max_steps: int = 12,
+    limits: DesignConstraints | None = None,
 ) -> GainDesign:
     """hinf(model, weight=W, decay=α): start, descend on ‖W K_L‖∞, certify (full P).
 
     The start is the closed-form shifted design (:func:`~afcsynth.synthesis.hinf_fast`,
     at α or, for α = 0, at 10⁻³ω_1), which minimises ‖K_L‖∞ at that decay; if it fails,
-    the block-diagonal weighted SDP (:func:`~afcsynth.synthesis.lmi.hinf_sdp`). The
-    certified bound is ‖W K_L‖∞(1 + backoff) of the best gain.
+    the block-diagonal weighted SDP (:func:`~afcsynth.synthesis.lmi.hinf_sdp`); with
+    constraints it fails, the unweighted constrained LMI design. The descent runs on the
+    canonical scaled data (:mod:`.weighted`: the same numbers in every time unit), the
+    certificate (:mod:`.weighted_cert`) on the exact data. The certified bound is
+    ‖W K_L‖∞(1 + backoff) of the best gain.
 
     Parameters
     ----------
@@ -354,26 +387,32 @@ def _hinf_weighted(
         Relative gap between the certified bound and ‖W K_L‖∞ of the gain.
     max_steps : int
         Most descent rounds.
+    limits : DesignConstraints, optional
+        Pole regions, noise gain, gain bound (:mod:`.regions`).
     """
     started = time.perf_counter()
     alpha = 0.0 if decay is None else float(decay)
-    cd = wtd.cascade_data(model, weight)
-    try:
-        start = hinf_fast(model, decay=alpha or 1e-3 * model.basis.fundamental, backoff=backoff)
-        origin = "closed-form shifted design"
-    except SynthesisError:
-        start = hinf_sdp(model, weight=weight, decay=decay, backoff=backoff)
-        origin = "block-diagonal weighted SDP"
+    cd = wtd.cascade_data(model, weight, canonical_data=True)
+    start, origin = _weighted_start(model, weight, alpha, backoff, limits)
     floor = weighted_floor(model, weight)
+
+    def feasible(scaled: NDArray[np.float64]) -> bool:
+        return limits is None or not rg.check_constraints(model, cd.from_scaled(scaled), limits)[1]
+
     gain, history = wtd.descend(
-        cd, cd.to_scaled(start.L), alpha / cd.omega, max_steps=max_steps, floor=floor
-    )
-    bound = history[-1] * (1.0 + backoff)
-    cert = wtd.certify_cascade(model, cd, gain, weight, alpha, bound)
+        cd, wtd.canonical(cd.to_scaled(start), 24), float(wtd.canonical(alpha / cd.omega)),
+        max_steps=max_steps, floor=float(wtd.canonical(floor)),
+        extras=wtd.descent_extras(model, cd, limits), feasible=feasible,
+    )  # fmt: skip
+    # ‖W K_L‖∞ of the final gain on the exact (unrounded) data: the canonical data differ
+    # by ~1e−8 relative; this is the same number in every unit to ~1e−12
+    value = wtd.weighted_norm(wtd.cascade_data(model, weight), gain)
+    bound = value * (1.0 + backoff)
+    cert = certify_cascade(model, cd, gain, weight, alpha, bound, constraints=limits)
     if cert is None:
         raise SynthesisError(
-            f"the weighted design ‖W K_L‖∞ = {history[-1]:.6g} could not be certified "
-            "(full-P analysis LMI). " + Status.UNCERTIFIED.advice,
+            f"the weighted design ‖W K_L‖∞ = {value:.6g} could not be certified "
+            "(full-P analysis LMI and Riccati). " + Status.UNCERTIFIED.advice,
             Status.UNCERTIFIED.value,
         )
     verdict = (
@@ -381,6 +420,18 @@ def _hinf_weighted(
         if bound < 1.0
         else f"NOT robust to this W: the certified ‖W K_L‖∞ < {bound:.8g} is not below 1"
     )
+    extra: dict[str, Any] = {
+        "gamma": bound,
+        "gamma_inf": value,
+        "decay": alpha,
+        "history": list(history),
+        "weighted_floor": floor,
+        "start": origin,
+        "interpolation_bound": model.interpolation_bound,
+    }
+    if limits is not None:
+        extra["constraints"] = limits.to_dict()
+        extra["constraint_values"] = rg.check_constraints(model, cert.L, limits)[0]
     diag = Diagnostics(
         status=Status.OPTIMAL,
         solver="CLARABEL via cvxpy (weighted descent, full P)",
@@ -389,21 +440,14 @@ def _hinf_weighted(
         strictness=STRICTNESS,
         message=(
             f"weighted descent from the {origin}: ‖W K_L‖∞ {history[0]:.8g} → "
-            f"{history[-1]:.8g} in {len(history) - 1} round(s) (interpolation floor "
+            f"{value:.8g} in {len(history) - 1} round(s) (interpolation floor "
             f"max_k |W(jω_k)|/|P̄1(jω_k)| = {floor:.8g}); {verdict}"
         ),
-        extra={
-            "gamma": bound,
-            "gamma_inf": history[-1],
-            "decay": alpha,
-            "history": list(history),
-            "weighted_floor": floor,
-            "start": origin,
-            "interpolation_bound": model.interpolation_bound,
-        },
+        extra=extra,
     )
     params = {"beta": None, "decay": decay, "weight": [m.tolist() for m in weight],
-              "formulation": "weighted", "backoff": backoff}  # fmt: skip
+              "formulation": "weighted", "backoff": backoff,
+              **({} if limits is None else limits.to_dict())}  # fmt: skip
     return GainDesign(model, cert.L, "hinf", params, diag, cert)
 
 

@@ -20,21 +20,31 @@ objective:
 2. *gain step* (P, P_d fixed): the same LMIs are linear in L_d; minimise γ.
 
 Each gain step's γ bounds the new ‖W K_L‖∞ (its P proves it), so the best gain seen is
-kept; the slack shrinks when a round gains little, and the loop stops at the floor. It is
-a local method (a bilinear problem has no convex reformulation here), so it is never
-claimed to reach the weighted optimum; the interpolation bound max_k |W(jω_k)|/|P̄1(jω_k)|
-is the floor no gain can beat. Every step is solved in the time t' = ω_max t, with the
-harmonic states balanced, C_d normalised and the weight's states exactly balanced
-(:class:`CascadeData` says why not by powers of two), so Clarabel sees O(1) data with the
-plant in SI units.
+kept; the slack shrinks when a round gains little, and the loop stops at the floor
+max_k |W(jω_k)|/|P̄1(jω_k)| that no gain can beat. It is a local method (the problem is
+bilinear), never claimed to reach the weighted optimum.
 
-The result is certified by :func:`certify_cascade`: the full-P analysis LMI at
-γ = ‖W K_L‖∞(1 + backoff), P_d for the decay, and the independent check.
+*Scaling.* Every step is solved in the time t' = ω_max t, with the harmonic states
+balanced, C_d normalised and the weight in its balanced realisation (:class:`CascadeData`),
+so Clarabel sees O(1) data with the plant in SI units.
+
+*Unit invariance.* The analysis step's optimum is not unique (a maximal margin is reached
+by many P), so which P Clarabel returns, and so the descent's path, hangs on rounding:
+seconds and milliseconds differed by 4e−4 in the certified bound. The descent therefore
+runs on *canonical* data: every scaled matrix is rounded to :data:`CANON_BITS` bits of
+its largest entry (:func:`canonical`, exact in binary). A change of time unit changes the
+scaled data by rounding only (~1e−14), which this rounding absorbs, so the SDPs, the
+path and the gain L' are the same numbers; the certified bound (1 + backoff)‖W K_L‖∞ is
+then computed on the exact data and agrees to ~1e−15. The rounding perturbs the problem
+by ~1e−8 relative, far below the back-off, and nothing rests on it: the certificate
+(:mod:`.weighted_cert`) is formed for the exact data and checked independently.
+Limits: a scaled entry within ~1e−14 of a rounding boundary would round apart (odds
+~1e−6 an entry), and a weight with two equal Hankel singular values has no unique
+balanced realisation; either brings back the path dependence, not unsoundness.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,131 +52,31 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
-from afcsynth._checks import readonly
-from afcsynth.certificate import Certificate, verify_certificate
 from afcsynth.norms import hinf_norm
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis._clarabel import solve as clarabel_solve
 from afcsynth.synthesis._common import P_BOUND, STRICTNESS
 from afcsynth.synthesis.regions import region_lmis
+from afcsynth.synthesis.weighted_data import (
+    CANON_BITS,
+    CascadeData,
+    Weight,
+    _scaled_weight,
+    canonical,
+    cascade_data,
+    weighted_norm,
+)
 
 __all__ = [
+    "CANON_BITS",
     "CascadeData",
+    "canonical",
     "cascade_data",
-    "certify_cascade",
     "descend",
     "descent_extras",
     "riccati_certificate_matrix",
     "weighted_norm",
 ]
-
-Weight = tuple[NDArray[np.float64], ...]
-
-
-@dataclass(frozen=True)
-class CascadeData:
-    """The cascade in scaled coordinates: t' = ω_s t, x_d = T x', x_w = S x_w'.
-
-    ω_s = ω_max (the largest harmonic) and S balances W exactly (|B_w'| = |C_w'|), *not*
-    powers of two: the descent's SDPs have degenerate optima (a maximal margin is
-    reached by many P), and which point Clarabel returns depends on how the data are
-    scaled; with ω_max and exact balancing, the data of one problem in seconds or in
-    milliseconds agree to rounding, and so do the gains. Nothing rests on the exactness
-    of this scaling: the certificate is formed and checked in the user's units.
-    L_d = (ω_s/c) T L' and P = (c²/ω_s) D⁻¹P'D⁻¹ with D = diag(T, S) (as in
-    :mod:`afcsynth.synthesis.lmi`).
-    """
-
-    omega: float
-    c_scale: float
-    t: NDArray[np.float64]
-    s: NDArray[np.float64]
-    a: NDArray[np.float64]
-    c: NDArray[np.float64]
-    f: NDArray[np.float64]
-    aw: NDArray[np.float64]
-    bw: NDArray[np.float64]
-    cw: NDArray[np.float64]
-    dw: NDArray[np.float64]
-
-    @property
-    def n(self) -> int:
-        """Harmonic states."""
-        return int(self.a.shape[0])
-
-    @property
-    def m(self) -> int:
-        """Weight states."""
-        return int(self.aw.shape[0])
-
-    def to_scaled(self, gain: NDArray[np.float64]) -> NDArray[np.float64]:
-        """L' from L_d."""
-        return np.asarray(gain, dtype=float) * (self.c_scale / self.omega) / self.t[:, None]
-
-    def from_scaled(self, gain: NDArray[np.float64]) -> NDArray[np.float64]:
-        """L_d from L'."""
-        return np.asarray(gain * self.t[:, None] * (self.omega / self.c_scale), dtype=float)
-
-    def matrices(self, gain: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-        """(A_cl, B_cl, C_cl) of the scaled cascade for the scaled gain L'."""
-        n, m = self.n, self.m
-        a_cl = np.block([[self.a - gain @ self.c, np.zeros((n, m))], [self.bw @ self.f, self.aw]])
-        b_cl = np.vstack([gain, np.zeros((m, 1))])
-        c_cl = np.hstack([self.dw @ self.f, self.cw])
-        return a_cl, b_cl, c_cl
-
-
-def _scaled_weight(
-    weight: Weight, omega: float, cs: float
-) -> tuple[tuple[NDArray[np.float64], ...], NDArray[np.float64]]:
-    """W in the scaled time and output, and the diagonal S balancing it (|B_w'| = |C_w'|)."""
-    aw, bw, cw, dw = weight
-    aw, bw, cw, dw = aw / omega, bw / omega, cw / cs, dw / cs
-    if not aw.shape[0]:
-        return (aw, bw, cw, dw), np.ones(0)
-    b, c = np.abs(bw[:, 0]), np.linalg.norm(cw, axis=0)
-    ok = (b > 0) & (c > 0)
-    sw = np.where(ok, np.sqrt(b / np.where(ok, c, 1.0)), 1.0)
-    aw, bw, cw = aw * sw[None, :] / sw[:, None], bw / sw[:, None], cw * sw[None, :]
-    return (aw, bw, cw, dw), sw
-
-
-def cascade_data(model: DisturbanceModel, weight: Weight) -> CascadeData:
-    """Scale the cascade: time by ω_s, harmonic states by |P̄1(jω_k)|^(−1/2), W balanced.
-
-    Parameters
-    ----------
-    model : DisturbanceModel
-        The re-parameterised model.
-    weight : tuple of ndarray
-        (A_w, B_w, C_w, D_w) of a stable weight.
-    """
-    omega = float(max(np.max(model.basis.frequencies), model.basis.fundamental))
-    mags = np.abs(model.p1)
-    t = model.basis.per_state(1.0 / np.sqrt(mags / np.exp(np.mean(np.log(mags)))))
-    cs = float(np.linalg.norm(model.C_d[0] * t))
-    (aw, bw, cw, dw), sw = _scaled_weight(weight, omega, cs)
-    return CascadeData(
-        omega, cs, readonly(t), readonly(sw), readonly(model.A_d / omega),
-        readonly(model.C_d * t / cs), readonly(model.F_d * t), readonly(aw), readonly(bw),
-        readonly(cw), readonly(dw),
-    )  # fmt: skip
-
-
-def weighted_norm(cd: CascadeData, gain: NDArray[np.float64]) -> float:
-    """‖W K_L‖∞ of the scaled gain L' (the same number in every time unit).
-
-    Parameters
-    ----------
-    cd : CascadeData
-        The scaled cascade.
-    gain : ndarray
-        The scaled gain L'.
-    """
-    a_cl, b_cl, c_cl = cd.matrices(gain)
-    if not np.max(np.linalg.eigvals(a_cl).real) < 0:
-        return np.inf
-    return float(hinf_norm((a_cl, b_cl, c_cl, np.zeros((1, 1))))[0])
 
 
 def _sym(x: Any) -> Any:
@@ -206,9 +116,9 @@ def descent_extras(model: DisturbanceModel, cd: CascadeData, cons: Any) -> _Extr
         pl = model.plant
         mats = (pl.A, pl.B, pl.C, np.array([[pl.D]]))
         scaled, _ = _scaled_weight(mats, cd.omega, cd.c_scale)
-        noise = (scaled, float(cons.noise_gain))
+        noise = (tuple(canonical(x) for x in scaled), float(cons.noise_gain))
     return _Extras(
-        None if cons.pole_radius is None else cons.pole_radius / cd.omega,
+        None if cons.pole_radius is None else float(canonical(cons.pole_radius / cd.omega)),
         cons.damping,
         noise,
         None if cons.gain_bound is None else cons.gain_bound * cd.c_scale / cd.omega,
@@ -280,9 +190,8 @@ def _analysis(
     ``P_sector`` (regions), ``P_n`` (noise cascade). A centred P leaves the gain step
     room: the stabilising Riccati solution (an edge of the feasible set) or the mean of
     the two extreme ones let the descent gain only ~0.1 % a round on the grid
-    converter, the centred P reaches the floor in a few rounds. The maximal margin is
-    attained by many P, so which one Clarabel returns hangs on rounding: the descent is
-    path dependent at the level of its stopping tolerance.
+    converter, the centred P reaches the floor in a few rounds. The optimum is not
+    unique: hence the canonical data (module docstring).
     """
     n = cd.n
     t = cp.Variable()
@@ -429,49 +338,3 @@ def descend(
                 continue
         slack /= 4.0  # a centred P at a lower level: smaller, surer steps
     return best, history
-
-
-def certify_cascade(
-    model: DisturbanceModel,
-    cd: CascadeData,
-    gain: NDArray[np.float64],
-    weight: Weight,
-    alpha: float,
-    gamma: float,
-    method: str = "hinf",
-) -> Certificate | None:
-    """The full-P certificate of ‖W K_L‖∞ < γ and decay α for the scaled gain L', or None.
-
-    Parameters
-    ----------
-    model : DisturbanceModel
-        The model in the user's units.
-    cd : CascadeData
-        Its scaled cascade.
-    gain : ndarray
-        The scaled gain L'.
-    weight : tuple of ndarray
-        (A_w, B_w, C_w, D_w) in the user's units.
-    alpha : float
-        The decay rate claimed (user's units).
-    gamma : float
-        The bound claimed.
-    method : str
-        The producing method, recorded in the certificate.
-    """
-    mats = _analysis(cd, gain, gamma, alpha / cd.omega, _Extras())
-    if mats is None:
-        return None
-    p, pd = mats["P"], mats.get("P_d")
-    d = np.concatenate([cd.t, cd.s])
-    k = cd.c_scale**2 / cd.omega
-    p_full = k * p / np.outer(d, d)
-    cert = Certificate.for_model(
-        model, readonly(cd.from_scaled(gain)), gamma=gamma, alpha=alpha,
-        formulation="weighted", P=_sym(p_full), weight=weight, method=method,
-    )  # fmt: skip
-    if pd is not None:
-        p_dec = pd / np.outer(cd.t, cd.t)
-        cert = dataclasses.replace(cert, P_decay=readonly(_sym(p_dec)), sha256=None)
-    cert = cert.seal()
-    return cert if verify_certificate(cert).success else None
