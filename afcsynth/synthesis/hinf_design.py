@@ -399,8 +399,9 @@ def _hinf_weighted(
     def feasible(scaled: NDArray[np.float64]) -> bool:
         return limits is None or not rg.check_constraints(model, cd.from_scaled(scaled), limits)[1]
 
+    alpha_s = float(wtd.canonical(alpha / cd.omega))
     gain, history = wtd.descend(
-        cd, wtd.canonical(cd.to_scaled(start), 24), float(wtd.canonical(alpha / cd.omega)),
+        cd, wtd.canonical_start(cd, cd.to_scaled(start), alpha_s, feasible), alpha_s,
         max_steps=max_steps, floor=float(wtd.canonical(floor)),
         extras=wtd.descent_extras(model, cd, limits), feasible=feasible,
     )  # fmt: skip

@@ -36,7 +36,9 @@ its largest entry (:func:`canonical`, exact in binary). A change of time unit ch
 scaled data by rounding only (~1e−14), which this rounding absorbs, so the SDPs, the
 path and the gain L' are the same numbers; the certified bound (1 + backoff)‖W K_L‖∞ is
 then computed on the exact data and agrees to ~1e−15. The rounding perturbs the problem
-by ~1e−8 relative, far below the back-off, and nothing rests on it: the certificate
+by ~1e−8 relative, far below the back-off (the start gain, an SDP solution when
+constraints are imposed, is rounded to 12 bits: :func:`canonical_start`), and nothing
+rests on it: the certificate
 (:mod:`.weighted_cert`) is formed for the exact data and checked independently.
 Limits: a scaled entry within ~1e−14 of a rounding boundary would round apart (odds
 ~1e−6 an entry), and a weight with two equal Hankel singular values has no unique
@@ -57,6 +59,7 @@ from afcsynth.reparam import DisturbanceModel
 from afcsynth.synthesis._clarabel import solve as clarabel_solve
 from afcsynth.synthesis._common import P_BOUND, STRICTNESS
 from afcsynth.synthesis.regions import region_lmis
+from afcsynth.synthesis.result import Status
 from afcsynth.synthesis.weighted_data import (
     CANON_BITS,
     CascadeData,
@@ -69,8 +72,10 @@ from afcsynth.synthesis.weighted_data import (
 
 __all__ = [
     "CANON_BITS",
+    "START_BITS",
     "CascadeData",
     "canonical",
+    "canonical_start",
     "cascade_data",
     "descend",
     "descent_extras",
@@ -264,9 +269,45 @@ def _gain_step(
     if ex.gain_bound is not None:
         cons.append(cp.norm(cp.multiply(cd.t, y[:, 0])) <= ex.gain_bound)
     out = clarabel_solve(cp.Problem(cp.Minimize(g), cons))
-    if not out.success or y.value is None:
+    # an inaccurate point is still a candidate: descend() keeps it only if its true
+    # ‖W K_L‖∞ is lower and it meets the constraints (near the floor the disk drive's gain
+    # steps end optimal_inaccurate from most starts)
+    usable = out.success or out.status is Status.OPTIMAL_INACCURATE
+    if not usable or y.value is None or not np.all(np.isfinite(y.value)):
         return None
     return np.asarray(y.value, dtype=float)
+
+
+START_BITS = (12, 24)
+"""Bits kept of the start gain (:func:`canonical_start`): the constrained start is an SDP
+solution, the same in other units only to the solver's tolerance (~1e−8), which 12 bits
+(2.4·10⁻⁴) absorb; 24 if the coarser rounding breaks a constraint."""
+
+
+def canonical_start(
+    cd: CascadeData, gain: NDArray[np.float64], alpha: float, feasible: Any = None
+) -> NDArray[np.float64]:
+    """The scaled start L' rounded (:func:`canonical`, relative to its largest entry: an
+    SDP's error is) to :data:`START_BITS` bits, still meeting the decay and the
+    constraints (else the next, finer rounding; else L' itself).
+
+    Parameters
+    ----------
+    cd : CascadeData
+        The (canonical) scaled cascade.
+    gain : ndarray
+        The start L' (scaled).
+    alpha : float
+        The scaled decay α' it must keep.
+    feasible : callable, optional
+        ``feasible(L')``: whether a gain meets the design's constraints.
+    """
+    for bits in START_BITS:
+        trial = canonical(gain, bits)
+        decay = -float(np.max(np.linalg.eigvals(cd.a - trial @ cd.c).real))
+        if decay > alpha and (feasible is None or feasible(trial)):
+            return trial
+    return np.asarray(gain, dtype=float)
 
 
 def descend(
