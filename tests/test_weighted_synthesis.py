@@ -25,9 +25,11 @@ W43 = ([0.4, 0.4], [1.0, 2.0])  # 0.4 (s + 1)/(s + 2)
 W_HDD = ([3.20212851, 4.35874425e6, 1.48328302e8], [1.0, 5725.75741, 3.36498478e8])
 
 
-def _converter(unit: float = 1.0) -> tuple[afc.DisturbanceModel, tuple[list[float], list[float]]]:
+def _converter(
+    unit: float = 1.0, spec: str = "grid_lcl_converter"
+) -> tuple[afc.DisturbanceModel, tuple[list[float], list[float]]]:
     """The grid converter (SI units, or time in ``unit`` seconds) and a rising weight."""
-    m = afc.load_spec("grid_lcl_converter").model()
+    m = afc.load_spec(spec).model()
     if unit != 1.0:
         pl, b = m.plant, m.basis
         plant = afc.Plant(pl.A * unit, pl.B * unit, pl.C, D=pl.D)
@@ -107,6 +109,18 @@ def test_seconds_and_milliseconds_give_the_same_weighted_bound_on_the_converter(
     true_s, true_ms = _independent(s, _converter()[1]), _independent(ms, _converter(1e-3)[1])
     assert abs(true_s - true_ms) / true_s < 1e-6
     assert g_s == pytest.approx(true_s * 1.01, rel=1e-9)
+
+
+def test_seconds_and_milliseconds_on_the_converter_family_nominal() -> None:
+    """grid_lcl_family's nominal plant (L_g = 0.15 mH), SI units against milliseconds."""
+    g = []
+    for unit in (1.0, 1e-3):
+        m, weight = _converter(unit, "grid_lcl_family")
+        d = afc.synthesis.hinf(m, weight=weight, decay=2 * math.pi * 5 * unit)
+        assert d.certified
+        g.append(d.certificate.gamma)
+    assert abs(g[0] - g[1]) / g[0] < 1e-6  # 0.1603326, 3.5e−16 apart in one run
+    assert g[0] == pytest.approx(0.1603326, rel=1e-5)
 
 
 def test_seconds_and_milliseconds_give_the_same_weighted_bound_on_example_4_3() -> None:
