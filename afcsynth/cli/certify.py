@@ -32,8 +32,14 @@ def _cmd_certify(args: argparse.Namespace) -> int:
     try:
         if problem is not None:
             unc = problem.uncertainty
-            binding = bind_file(text, problem.model(), beta=unc.beta, weight=unc.weight)
+            weight, note = unc.weight, ""
+            if unc.beta is None and weight is None and unc.family is not None:
+                weight, note = _family_weight(problem, text)
+            binding = bind_file(text, problem.model(), beta=unc.beta, weight=weight)
             doc, lines, ok = binding.to_dict(), binding.summary(), binding.success
+            if note:
+                doc["weight_from_family"] = note
+                lines += "\n" + note
         else:
             report = verify_certificate_file(text)
             if not report.readable:
@@ -84,6 +90,27 @@ def _certify_discrete(text: str, problem: Any, args: argparse.Namespace) -> int:
     else:
         print(lines)
     return EXIT_OK if ok else EXIT_INVALID
+
+
+def _family_weight(problem: Any, text: str) -> tuple[Any, str]:
+    """The W of a spec whose uncertainty is a family alone, reproduced by the same fit as
+    ``design`` (:mod:`afcsynth.robust.spec_weight`; the order from the design file's
+    ``weight_fit``, else the spec's), and the line that says so."""
+    from afcsynth.certificate.document import read_document
+    from afcsynth.robust.spec_weight import family_order, family_uncertainty
+
+    doc = read_document(text, ("afcsynth-design", "afcsynth-certificate"))
+    rec = doc.get("weight_fit")
+    order = rec.get("order") if isinstance(rec, dict) else None
+    if order is not None and (isinstance(order, bool) or not isinstance(order, int)):
+        raise SpecError(f"weight_fit.order must be a whole number, got {order!r}")
+    order = family_order(problem, order)
+    uset = family_uncertainty(problem, order)
+    assert uset.weight is not None
+    return uset.weight.to_tf(), (
+        f"W reproduced from the spec's family (order {order}, the fit of 'afcsynth design'): "
+        f"{uset.source}"
+    )
 
 
 def _certificate(doc: dict[str, Any]) -> Any:

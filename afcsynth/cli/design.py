@@ -8,7 +8,14 @@ import sys
 from typing import TYPE_CHECKING, Any
 
 from afcsynth import files
-from afcsynth.cli._args import EXIT_INVALID, EXIT_OK, parse_poles, show_progress, stage_bar
+from afcsynth.cli._args import (
+    EXIT_INVALID,
+    EXIT_OK,
+    parse_poles,
+    show_progress,
+    stage_bar,
+    whole,
+)
 from afcsynth.errors import SpecError
 
 if TYPE_CHECKING:
@@ -37,10 +44,46 @@ def _method(args: argparse.Namespace) -> str:
     return method
 
 
-def _options(problem: Problem, args: argparse.Namespace, method: str) -> dict[str, Any]:
+def _family_weight(problem: Problem, args: argparse.Namespace, method: str) -> Any:
+    """The set of the W fitted to the spec's family when the design needs one, else None.
+
+    A spec whose uncertainty is a family alone (no β, no W) and no ``--beta``: ``hinf``
+    designs with the fitted W (:mod:`afcsynth.robust.spec_weight`); ``hinf_fast`` and
+    ``refine`` take no weight, which is refused with the way out.
+    """
+    from afcsynth.robust.spec_weight import needs_family_weight
+
+    if args.beta is not None or not needs_family_weight(problem):
+        if args.weight_order is not None:
+            raise SpecError(
+                "--weight-order fits W from the spec's [[uncertainty.family]] and applies "
+                "only without --beta, to a spec with a family and no beta or weight",
+                "--weight-order",
+            )
+        return None
+    if method == "refine" or (method == "hinf_fast" and args.decay is None):
+        raise SpecError(
+            f"{method} takes no weight, and this spec's uncertainty is a plant family: use "
+            "--method hinf (W fitted from the family) or give --beta for the flat bound",
+            "--method",
+        )
+    if method != "hinf":
+        if args.weight_order is not None:
+            raise SpecError("--weight-order applies to --method hinf only", "--weight-order")
+        return None
+    from afcsynth.robust.spec_weight import family_uncertainty
+
+    return family_uncertainty(problem, args.weight_order)
+
+
+def _options(
+    problem: Problem, args: argparse.Namespace, method: str, fitted: Any = None
+) -> dict[str, Any]:
     """The keyword options of ``synthesis.design`` for ``method`` from the flags and spec."""
     beta = args.beta if args.beta is not None else problem.uncertainty.beta
     weight = problem.uncertainty.weight
+    if fitted is not None:
+        weight = fitted.weight.to_tf()
     if method == "place":
         if args.poles and args.sigma is not None:
             raise SpecError("give --poles or --sigma, not both", "--sigma")
@@ -109,7 +152,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
         from afcsynth.cli._sampled import design_sampled
 
         return design_sampled(problem, args, method)
-    options = _options(problem, args, method)
+    fitted = _family_weight(problem, args, method)
+    options = _options(problem, args, method, fitted)
     with stage_bar("design", ("synthesis", "check"), enabled=show_progress(args)) as bar:
         bar.set_postfix_str(method)
         design: GainDesign = synthesise(problem.model(), method, **options)
@@ -135,6 +179,11 @@ def _cmd_design(args: argparse.Namespace) -> int:
     doc["certificate_check"] = None if report is None else report.to_dict()
     doc["hinf_norm"] = hinf_norm(design.K_L)[0]
     doc["problem"] = model_identity(design.model)
+    if fitted is not None:
+        from afcsynth.robust.spec_weight import family_order, fit_record
+
+        doc["weight_fit"] = fit_record(fitted, family_order(problem, args.weight_order))
+        doc["hinf_norm_weighted"] = fitted.small_gain_index(design.K_L)[0]
     if args.out:
         files.write_text(args.out, seal_document(doc) + "\n", inputs=[args.spec])
     if args.plot:
@@ -152,11 +201,20 @@ def _cmd_design(args: argparse.Namespace) -> int:
         f"spectral abscissa {design.spectral_abscissa:.6g}; ||K_L||inf = {doc['hinf_norm']:.6g}"
         f" (interpolation bound {design.model.interpolation_bound:.6g})"
     )
+    if fitted is not None:
+        _print_fit(doc["weight_fit"], doc["hinf_norm_weighted"])
     if report is None:
         print("no certificate (this method makes no robustness claim)")
     elif report.success:
         print(f"certified: {report.summary().removeprefix('valid: ')}")
         print(doc["problem"])
+        if fitted is not None:
+            robust = "below 1" if report.bound < 1.0 else "NOT below 1"
+            print(
+                f"||W K_L||inf < {report.bound:.6g} is {robust}: "
+                + ("robust" if report.bound < 1.0 else "no robustness claimed")
+                + " for every |Delta(jw)| <= |W(jw)|, which covers every family member"
+            )
     else:
         print(f"NOT certified (kept: --allow-uncertified): {report.first_failure}")
     if args.plot:
@@ -166,6 +224,16 @@ def _cmd_design(args: argparse.Namespace) -> int:
     else:
         print("design not written; give --out design.json")
     return EXIT_OK
+
+
+def _print_fit(rec: dict[str, Any], weighted: float) -> None:
+    """What ``design`` says about a W fitted from the spec's family."""
+    how = "proved at every frequency" if rec["rigorous"] else "checked at the data points"
+    print(
+        f"W fitted from the spec's family (no beta or weight given): order {rec['order']}, "
+        f"|W|/max_i|Delta_i| median {rec['median_ratio']:.3g}, max {rec['max_ratio']:.3g} "
+        f"(cover {how}); ||W K_L||inf = {weighted:.6g} for the nominal plant"
+    )
 
 
 def _plot(design: GainDesign, problem: Problem, args: argparse.Namespace) -> None:
@@ -218,6 +286,12 @@ def register(sub: Any) -> None:
     )
     d.add_argument("--noise-gain", type=float, help="hinf/refine: ||P1 K_L||inf < ETA (> 1)")
     d.add_argument("--gain-bound", type=float, help="hinf/refine: ||L_d|| < KAPPA")
+    d.add_argument(
+        "--weight-order",
+        type=lambda text: whole(text, 8),
+        help="hinf on a spec whose uncertainty is a plant family (no beta, no --beta): the "
+        "order 0-8 of the W fitted to the family (default: [uncertainty] order, else 2)",
+    )
     d.add_argument("--out", help="write the design and its certificate to this JSON file")
     d.add_argument(
         "--allow-uncertified",

@@ -30,7 +30,8 @@ Modules, in the order of the data flow:
 ``report``         :class:`RobustnessReport`
 ``verify``         :func:`verify_robustness`, :func:`verify_command` (the CLI's)
 ``family_check``   :func:`verify_family`: every member of a family (``verify --family``)
-``studies``        :func:`tradeoff`: decay rate against ‖K_L‖∞ for any spec
+``spec_weight``    the W a spec's family implies (``design``, ``certify --spec``, studies)
+``studies``        :func:`tradeoff`: decay rate against the certified bound, constraints
 ``plots``          :func:`plot_nyquist`, :func:`plot_rms_histogram`
 =================  ===================================================================
 """
