@@ -19,7 +19,7 @@ import afcsynth as afc
 from afcsynth.cli import main
 from afcsynth.lti import frequency_response
 from afcsynth.robust.spec_weight import family_uncertainty
-from tests.test_tradeoff_constraints import one_member_spec
+from tests.test_tradeoff_constraints import one_member_spec, peak_grid
 
 
 def _weighted_line(out: str) -> float:
@@ -35,15 +35,8 @@ def _check_design_file(path: Path, spec: str | Path) -> dict:
     rec = doc["weight_fit"]
     wtf = (rec["num"], rec["den"])
     a_l, l_d, f_d, _ = model.observer_matrices(np.array(doc["L"], dtype=float).reshape(-1, 1))
-    dense = [np.geomspace(1e-3, 1e3, 20_000) * model.basis.fundamental]
-    dense.append(np.zeros(1))  # ω = 0 (a DC harmonic)
     poles = np.concatenate((np.linalg.eigvals(a_l), np.roots(rec["den"])))
-    for lam in poles:  # the peaks of K_L and W sit near Im λ, within a few |Re λ|
-        if lam.imag > 0:
-            dense.append(
-                np.linspace(lam.imag - 50 * abs(lam.real), lam.imag + 50 * abs(lam.real), 4001)
-            )
-    dense = np.abs(np.concatenate(dense))
+    dense = peak_grid(poles, float(model.basis.fundamental))
     w = frequency_response(wtf, dense)
     kl = frequency_response((a_l, l_d, f_d, np.zeros((1, 1))), dense)
     peak = float(np.max(np.abs(w * kl)))

@@ -35,6 +35,18 @@ def one_member_spec(tmp_path: Path, scale: float = 1.1) -> Path:
     return path
 
 
+def peak_grid(poles: np.ndarray, w1: float) -> np.ndarray:
+    """ω = 0, a log grid over 1e−3 … 1e3 ω_1, and fine grids around Im λ of every pole
+    (within 50 |Re λ|), where lightly damped peaks of K_L and W sit."""
+    parts = [np.zeros(1), np.geomspace(1e-3, 1e3, 20_000) * w1]
+    for lam in poles:
+        if lam.imag > 0:
+            parts.append(
+                np.linspace(lam.imag - 50 * abs(lam.real), lam.imag + 50 * abs(lam.real), 4001)
+            )
+    return np.abs(np.concatenate(parts))
+
+
 def _by(points: list, constraint: str) -> dict[float, object]:
     return {p.sigma: p for p in points if p.constraint == constraint and p.method == "hinf"}
 
@@ -121,17 +133,20 @@ def test_tradeoff_cli_weighted_curve_of_a_one_member_family(
     doc = json.loads(capsys.readouterr().out)
     assert code == 0 and doc["beta"] is None and doc["weight_fit"]["order"] == 1
     weighted = [p for p in doc["points"] if p["quantity"] == WEIGHTED]
-    assert len(weighted) == 2 and all(p["curve"] == "hinf weighted" for p in weighted)
+    assert len(weighted) == 3 and all(p["curve"] == "hinf weighted" for p in weighted)
+    assert weighted[0]["sigma"] == 0.0  # the descent's own decay first
     prob = afc.load_spec(spec)
     model = prob.model()
     wtf = (doc["weight_fit"]["num"], doc["weight_fit"]["den"])
     p1 = frequency_response(model.plant, model.basis.omega)
     floor = float(np.max(np.abs(frequency_response(wtf, model.basis.omega) / p1)))
-    dense = np.geomspace(1e-3, 1e3, 20_000)
     for p in weighted:
         assert p["certified"] and p["robust"] and p["norm"] <= p["gamma"] * (1 + 1e-9) < 1
         assert p["norm"] >= floor * (1 - 1e-9)
         d = syn.design(model, "hinf", weight=wtf, decay=p["sigma"])
+        a_l = model.observer_matrices(d.L)[0]
+        poles = np.concatenate((np.linalg.eigvals(a_l), np.roots(wtf[1])))
+        dense = peak_grid(poles, float(model.basis.fundamental))
         wkl = np.abs(frequency_response(wtf, dense) * frequency_response(d.K_L, dense))
         assert np.max(wkl) <= p["norm"] * (1 + 1e-9)
         assert np.max(wkl) >= p["norm"] * (1 - 1e-3)

@@ -252,8 +252,8 @@ def tradeoff(
         One ``hinf`` curve per entry, e.g. ``[("pole_radius", 3.0), ("damping", 0.2)]``
         (names in :data:`CONSTRAINTS`).
     weighted : UncertaintySet, optional
-        A weight set {|Δ| ≤ |W|}: adds the curve of ``hinf(weight=W, decay=σ)``, whose
-        points bound ‖W K_L‖∞.
+        A weight set {|Δ| ≤ |W|}: adds the curve of ``hinf(weight=W, decay=σ)`` over
+        σ = 0 and ``sigmas``, whose points bound ‖W K_L‖∞.
     refine : bool
         With β and constraints, add one ``refine`` point per constraint and one without.
     progress : callable, optional
@@ -278,10 +278,11 @@ def tradeoff(
         raise RangeError("every decay rate sigma must be > 0 rad/s.")
     curves = _curves(methods, cons, weighted)
     singles = [_Curve("refine", c) for c in [None, *cons]] if refine and beta and cons else []
-    total = len(grid) * len(curves) + len(singles)
+    # the weighted curve starts at σ = 0: the descent's own decay (it is not monotone in σ)
+    total = len(grid) * len(curves) + len(singles) + (weighted is not None)
     out: list[TradeoffPoint] = []
     for curve in curves:
-        for sigma in grid:
+        for sigma in [0.0, *grid] if curve.weight is not None else grid:
             out.append(_point(model, curve, float(sigma), beta))
             if progress is not None:
                 progress(len(out), total)

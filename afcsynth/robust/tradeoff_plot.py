@@ -33,10 +33,12 @@ def _colour_of(points: Sequence[Any]) -> dict[str, str]:
 def _panel(ax: Any, points: Sequence[Any], colour: dict[str, str], limit: float | None) -> None:
     quantity = points[0].quantity
     for curve in dict.fromkeys(p.curve for p in points):
-        ps = [p for p in points if p.curve == curve and math.isfinite(p.norm)]
-        if not ps:
+        every = [p for p in points if p.curve == curve]
+        c = colour[every[0].constraint] if quantity.startswith("||K") else _COLOURS[4]
+        ps = [p for p in every if math.isfinite(p.norm)]
+        if not ps:  # named in the legend all the same, in its colour
+            ax.plot([], [], "x", color=c, label=f"{curve}: no feasible design")
             continue
-        c = colour[ps[0].constraint] if quantity.startswith("||K") else _COLOURS[4]
         method = ps[0].method
         if method == "refine":
             ax.plot([p.norm for p in ps], [p.decay for p in ps], "*", ms=11, color=c,
@@ -48,25 +50,34 @@ def _panel(ax: Any, points: Sequence[Any], colour: dict[str, str], limit: float 
         ax.plot([p.norm for p in cert], [p.decay for p in cert], "o", ms=4, color=c)
     if limit is not None:
         ax.axvline(limit, color="k", ls="--", lw=0.8, label=f"{quantity} = {limit:g}")
-    bad = [p for p in points if p.status == "infeasible" and math.isfinite(p.sigma)]
-    if bad:
-        left, right = ax.get_xlim()
-        curves = list(dict.fromkeys(p.curve for p in bad))
-        step = (right / left) ** 0.012 if left > 0 else 1.0
-        for i, p in enumerate(bad):
-            c = colour.get(p.constraint, "k") if quantity.startswith("||K") else _COLOURS[4]
-            x = right * step ** curves.index(p.curve)
-            label = "x: infeasible at that decay (reason in JSON)" if i == 0 else None
-            ax.plot([x], [p.sigma], "x", color=c, ms=6, clip_on=False, label=label)
-        ax.set_xlim(left, right)
-    from matplotlib.ticker import NullFormatter
-
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.xaxis.set_minor_formatter(NullFormatter())
+    bad = [p for p in points if p.status == "infeasible" and p.sigma > 0]
+    if bad:  # a strip of x marks at the right, inside the axes, one column per curve
+        left, right = ax.get_xlim()
+        curves = list(dict.fromkeys(p.curve for p in bad))
+        step = (right / left) ** 0.035 if left > 0 else 1.0
+        for i, p in enumerate(bad):
+            c = colour.get(p.constraint, "k") if quantity.startswith("||K") else _COLOURS[4]
+            x = right * step ** (1 + curves.index(p.curve))
+            label = "x: infeasible at that decay (reason in JSON)" if i == 0 else None
+            ax.plot([x], [p.sigma], "x", color=c, ms=5, label=label)
+        ax.set_xlim(left, right * step ** (len(curves) + 1))
+    _ticks(ax)
     ax.set_xlabel(f"{quantity} of the design (dots: certified)", fontsize=9)
     ax.set_ylabel("decay -max Re lambda(A_L) (rad/s)")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+
+
+def _ticks(ax: Any) -> None:
+    """Plain numbers on the log x axis; the 2…9 ticks labelled only within a decade."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    left, right = ax.get_xlim()
+    plain = FuncFormatter(lambda v, _: f"{v:g}")
+    ax.xaxis.set_major_formatter(plain)
+    narrow = left > 0 and right / left < 12.0
+    ax.xaxis.set_minor_formatter(plain if narrow else NullFormatter())
 
 
 def plot_tradeoff(points: Sequence[Any], *, beta: float | None = None) -> Figure:
@@ -82,7 +93,7 @@ def plot_tradeoff(points: Sequence[Any], *, beta: float | None = None) -> Figure
     from afcsynth import plots_style
 
     quantities = list(dict.fromkeys(p.quantity for p in points)) or ["||K_L||inf"]
-    fig = plots_style.figure(1, len(quantities), height=4.2)
+    fig = plots_style.figure(len(quantities), 1, height=4.0)
     colour = _colour_of(points)
     for ax, q in zip(fig.axes, quantities, strict=True):
         ps = [p for p in points if p.quantity == q]
