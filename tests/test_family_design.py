@@ -151,3 +151,19 @@ def test_montecarlo_on_the_disk_drive_family(
                  "--json"])  # fmt: skip
     mc = json.loads(capsys.readouterr().out)
     assert code in (0, 1) and mc["small_gain"] < 1.0
+
+
+def test_montecarlo_uses_the_w_of_the_design_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = str(one_member_spec(tmp_path))
+    out = tmp_path / "d1.json"
+    assert main(["design", spec, "--method", "hinf", "--weight-order", "1", "--out", str(out)]) == 0
+    capsys.readouterr()
+    weighted = json.loads(out.read_text())["hinf_norm_weighted"]
+    code = main(["study", "montecarlo", spec, "--design", str(out), "--samples", "0", "--json"])
+    mc = json.loads(capsys.readouterr().out)
+    # exit 1 is honest here: the decay-0 design has abscissa -0.0023, too slow to settle in
+    # the 100 s run, so one member is "inconsistent"; the W must be the design's
+    assert code in (0, 1) and mc["small_gain"] == pytest.approx(weighted, rel=1e-6)
+    assert "order-1 weight" in mc["uncertainty"]["source"]

@@ -158,3 +158,9 @@ def test_cli_method_list_is_the_studies_one() -> None:
     from afcsynth.robust import studies
 
     assert study.TRADEOFF_METHODS == studies.TRADEOFF_METHODS
+
+
+def test_tradeoff_weight_order_needs_a_family(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["study", "tradeoff", "4.3", "--weight-order", "1", "--points", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--weight-order" in err and len(err.splitlines()) == 1

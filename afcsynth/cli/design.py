@@ -289,6 +289,7 @@ def register(sub: Any) -> None:
     d.add_argument(
         "--weight-order",
         type=lambda text: whole(text, 8),
+        metavar="N",
         help="hinf on a spec whose uncertainty is a plant family (no beta, no --beta): the "
         "order 0-8 of the W fitted to the family (default: [uncertainty] order, else 2)",
     )

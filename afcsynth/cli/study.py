@@ -65,6 +65,12 @@ def _cmd_tradeoff(args: argparse.Namespace) -> int:
     beta = problem.uncertainty.beta
     model = problem.model()
     weighted, record = None, None
+    if args.weight_order is not None and not needs_family_weight(problem):
+        raise SpecError(
+            "--weight-order fits W to the spec's [[uncertainty.family]]; this spec has "
+            "none, or a beta or weight of its own",
+            "--weight-order",
+        )
     if needs_family_weight(problem) and not args.no_weighted:
         from afcsynth.robust.spec_weight import family_uncertainty
 
@@ -148,7 +154,7 @@ def register(sub: Any) -> None:
             help=text + "; one curve per value, and a refine point per value with beta",
         )  # fmt: skip
     t.add_argument(
-        "--points", type=_points, default=12,
+        "--points", type=_points, default=12, metavar="N",
         help="decay rates swept, log-spaced from 0.01 to 1 times w_1 (default 12)",
     )  # fmt: skip
     t.add_argument(
@@ -156,7 +162,7 @@ def register(sub: Any) -> None:
         help="the unconstrained flat-beta curves (default all; none with a bare --methods)",
     )  # fmt: skip
     t.add_argument(
-        "--weight-order", type=lambda text: whole(text, 8),
+        "--weight-order", type=lambda text: whole(text, 8), metavar="N",
         help="order 0-8 of the W fitted to the spec's family (default: [uncertainty] order)",
     )  # fmt: skip
     t.add_argument(

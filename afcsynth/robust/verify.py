@@ -451,10 +451,20 @@ def verify_command(
         raise SpecError(
             "has no beta, weight or family; add [uncertainty] beta = ...", "uncertainty"
         )
+    uset = None
+    if unc.beta is None and unc.weight is None:  # a family: the W of the design's own fit
+        import json
+
+        from afcsynth.robust.spec_weight import family_uncertainty
+
+        rec = json.loads(text).get("weight_fit")
+        order = rec.get("order") if isinstance(rec, dict) else None
+        uset = family_uncertainty(problem, order if isinstance(order, int) else None)
     try:
         report = verify_robustness(
-            problem, design, samples=samples, seed=seed, scheduler=scheduler, progress=progress
-        )
+            problem, design, uncertainty=uset, samples=samples, seed=seed,
+            scheduler=scheduler, progress=progress,
+        )  # fmt: skip
     except DimensionError as exc:
         raise SpecError(str(exc), str(path)) from exc
     return report, report.exit_code
