@@ -164,3 +164,21 @@ def test_tradeoff_weight_order_needs_a_family(capsys: pytest.CaptureFixture[str]
     assert main(["study", "tradeoff", "4.3", "--weight-order", "1", "--points", "1"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--weight-order" in err and len(err.splitlines()) == 1
+
+
+def test_tradeoff_weighted_curve_of_a_measured_family(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    f = np.geomspace(1e-3, 10.0, 300)  # Hz
+    resp = frequency_response(([1.1, 2.2, -26.4], [1, 9, 26, 24]), 2 * np.pi * f)
+    rows = [f"{a:.17g},{b.real:.17g},{b.imag:.17g}" for a, b in zip(f, resp, strict=True)]
+    lines = ["frequency_hz,re_m,im_m", *rows]
+    (tmp_path / "m.csv").write_text("\n".join(lines) + "\n")
+    base = afc.spec.resolve_spec_path("4.3").read_text()
+    spec = tmp_path / "measured.toml"
+    spec.write_text(base.replace("beta = 0.5", 'measured = "m.csv"\norder = 1'))
+    code = main(["study", "tradeoff", str(spec), "--points", "1", "--methods", "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 0 and doc["weight_fit"]["rigorous"] is False  # checked at the data only
+    weighted = [p for p in doc["points"] if p["quantity"] == WEIGHTED]
+    assert len(weighted) == 2 and all(p["certified"] and p["norm"] < 1 for p in weighted)
