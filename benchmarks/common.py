@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["cpu_time", "fit_exponent", "median_time"]
+__all__ = ["MALLOC_ENV", "cpu_time", "fit_exponent", "local_cluster", "median_time"]
 
 
 def median_time(
@@ -56,7 +56,35 @@ REPO = str(Path(__file__).resolve().parents[1])
 
 
 @contextlib.contextmanager
-def local_cluster(workers: int = 2) -> Iterator[tuple[Any, float]]:
+def _restored(saved: dict[str, str | None]) -> Iterator[None]:
+    """Put the environment variables ``saved`` back as they were on leaving."""
+    try:
+        yield
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+MALLOC_ENV = {"MALLOC_TRIM_THRESHOLD_": "67108864", "MALLOC_MMAP_THRESHOLD_": "33554432"}
+"""glibc malloc settings for the Monte Carlo processes (workers and in-process alike).
+
+Dask's nanny starts every worker with ``MALLOC_TRIM_THRESHOLD_=65536`` (to hand memory
+back to the OS); in glibc any explicit threshold also freezes the mmap threshold at
+128 KiB, so every batched array of a chunk (a few hundred KiB to MiB) is a fresh mmap
+whose pages fault in on first touch: measured 45 minor page faults per member in a
+worker against 24 in a plain process, and 0 with these settings (64 MiB trim, 32 MiB
+mmap threshold). The Monte Carlo bench runs its own process and its workers with them, so
+the cluster and in-process rates compare the same allocator.
+"""
+
+
+@contextlib.contextmanager
+def local_cluster(
+    workers: int = 2, env: dict[str, str] | None = None
+) -> Iterator[tuple[Any, float]]:
     """A process-based Dask LocalCluster on loopback, one thread per worker, and the
     seconds its start-up took (timed to the last worker joining, so campaigns run on it
     are measured without it). The checkout is put on the workers' PYTHONPATH.
@@ -65,14 +93,26 @@ def local_cluster(workers: int = 2) -> Iterator[tuple[Any, float]]:
     ----------
     workers : int
         Worker processes.
+    env : dict, optional
+        Extra environment of the worker processes (e.g. :data:`MALLOC_ENV`), set before
+        they start (``distributed.nanny.pre-spawn-environ``, which glibc's malloc needs)
+        over the nanny's own.
     """
+    import dask
     from distributed import Client, LocalCluster
 
     path = os.environ.get("PYTHONPATH", "")
     if REPO not in path.split(os.pathsep):
         os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (REPO, path) if p)
+    extra = dict(env or {})
+    spawn = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **extra}
+    # the nanny lets this process's own environment win over the config: set both
+    saved = {k: os.environ.get(k) for k in extra}
+    os.environ.update(extra)
     t0 = time.perf_counter()
     with (
+        _restored(saved),
+        dask.config.set({"distributed.nanny.pre-spawn-environ": spawn}),
         LocalCluster(
             n_workers=workers,
             threads_per_worker=1,

@@ -1,18 +1,41 @@
-"""Monte Carlo members per second for Example 4.3 (issue 18, item 4).
+"""Monte Carlo members per second for Example 4.3, in-process and on Dask (issue 18, item 4).
 
-``verify_robustness(model, hinf_fast design, beta=0.5, samples=N, seed=0)`` as in
-benchmarks/verify_bench.py; the rate is the report's ``samples_per_second`` (members per
-second of executor wall time: realisation, closed-loop eigenvalues, Nyquist margins and
-the 100 s runs). Measured in the same run: in-process with the synchronous scheduler and
-with Dask's thread pool (both cores), the per-member path on a subset (hinf_norm per
-member and one loop at a time, tests/test_robust_stack.py's reference) for the speed-up,
-and a two-worker LocalCluster with its start-up timed separately. The CPU time of the
-synchronous run is reported as well: on a shared machine the wall time also measures the
-other jobs.
+The campaign of ``verify_robustness(model, hinf_fast design, beta=0.5, samples=N, seed=0)``
+(10046 members for N = 10 000: the random ones and the structured ones), evaluated by
+:func:`afcsynth.robust.executor.run_chunks` — what ``verify_robustness`` runs, without
+the baseline runs and the worst case around it — on four schedulers:
+
+* ``sync``: in-process, Dask's synchronous scheduler (the default), one core;
+* ``threads``: in-process, Dask's thread pool (NumPy releases the GIL in the batched
+  kernels, so it may already use both cores);
+* ``dask1``, ``dask2``: a process LocalCluster of 1 and of 2 workers × 1 thread, each
+  started once before the measurement (``startup``, timed to the last worker joining)
+  and its first campaign's set-up (the workers' imports, ``first_setup``) reported apart.
+
+The schedulers take turns for ``--repeats`` rounds, so that every round compares them
+under the same load; a row keeps the round of its highest rate (the least disturbed), the
+ratios are medians of the per-round ratios. Each row has the executor's wall time and
+rate, and the CPU seconds per member of this process (the client, and the scheduler of a
+LocalCluster) and of the workers: on a loaded machine the CPU per member measures the
+cluster's overhead where the wall time measures the other jobs. Two scaling ratios,
+both with start-up and set-up excluded: ``dask_speedup`` = rate(2 workers) /
+rate(in-process synchronous) — what a user gains from the cluster — and ``scaling`` =
+rate(2 workers) / rate(1 worker). The tables of all four must be identical bit for bit
+(``identical``).
+
+The bench runs itself, and its workers, with :data:`benchmarks.common.MALLOC_ENV`
+(it re-executes itself with it unless ``--default-malloc``): Dask's nanny would otherwise
+give the workers a different allocator behaviour from this process's (see there).
+The per-member path (hinf_norm per member and one loop at a time,
+tests/test_robust_stack.py's reference) is timed on a subset for the batched speed-up.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import statistics
+import sys
 import time
 from typing import Any
 
@@ -20,28 +43,76 @@ import numpy as np
 
 import afcsynth as afc
 from afcsynth import synthesis as syn
-from benchmarks.common import local_cluster
+from benchmarks.common import MALLOC_ENV, local_cluster
 
 P1 = ([1.0, 2.0, -24.0], [1.0, 9.0, 26.0, 24.0])  # Example 4.3's plant
 BETA = 0.5
 TARGET = 5000.0
+SCALING_TARGET = 1.7
+COLUMNS = ("size", "delta_norm", "abscissa", "margin", "rms_head", "rms_tail")
 
 
-def _campaign(model: Any, design: Any, samples: int, scheduler: Any) -> dict[str, Any]:
-    c0, t0 = time.process_time(), time.perf_counter()
-    rep = afc.verify_robustness(
-        model, design, beta=BETA, samples=samples, seed=0, scheduler=scheduler, worst_case=False
+def _inputs(samples: int) -> tuple[Any, Any, Any, list[Any]]:
+    """(model, design, loop data, members) of verify_robustness's campaign."""
+    from afcsynth.robust import UncertaintySet, loop_data
+    from afcsynth.robust.sampling import DEFAULT_EPS, DEFAULT_ORDERS
+    from afcsynth.robust.verify import _base_loop, _members
+
+    model = afc.reparameterize(afc.Plant.from_tf(P1), afc.HarmonicBasis(10.0, 3))
+    design = syn.hinf_fast(model, beta=BETA)
+    uset = UncertaintySet.norm_bound(BETA)
+    data = loop_data(model, design.L, uset, _base_loop(model, model), t_final=100.0)
+    specs = _members(
+        model,
+        data,
+        model,
+        uset,
+        samples=samples,
+        seed=0,
+        structured=True,
+        extra=(),
+        orders=DEFAULT_ORDERS,
+        eps=DEFAULT_EPS,
     )
+    return model, design, data, specs
+
+
+def _worker_cpu() -> float:
+    """This process's CPU seconds (run in every worker by ``Client.run``)."""
+    return time.process_time()
+
+
+def _campaign(data: Any, specs: list[Any], scheduler: Any) -> dict[str, Any]:
+    from afcsynth.robust.executor import run_chunks
+
+    client = scheduler if hasattr(scheduler, "run") else None
+    w0 = client.run(_worker_cpu) if client is not None else {}
+    c0 = time.process_time()
+    table, info = run_chunks(data, specs, scheduler=scheduler)
+    cpu = time.process_time() - c0
+    w1 = client.run(_worker_cpu) if client is not None else {}
+    workers_cpu = sum(w1[k] - w0[k] for k in w0)
+    n = len(specs)
     return {
-        "members": rep.samples,
-        "wall": rep.executor.wall_time,
-        "rate": rep.samples_per_second,
-        "cpu": time.process_time() - c0,
-        "total": time.perf_counter() - t0,
-        "verdicts": rep.table.verdicts,
-        "abscissa": np.asarray(rep.table.abscissa),
-        "all_converged": rep.all_converged,
+        "members": n,
+        "wall": info.wall_time,
+        "setup": info.setup_time,
+        "rate": n / info.wall_time,
+        "cpu": cpu,
+        "workers_cpu": workers_cpu,
+        "cpu_us_per_member": 1e6 * (cpu + workers_cpu) / n,
+        "chunks": info.chunks,
+        "load": os.getloadavg()[0],
+        "table": table,
     }
+
+
+def _same(a: Any, b: Any) -> bool:
+    return (
+        a.names == b.names
+        and a.verdicts == b.verdicts
+        and all(np.array_equal(getattr(a, c), getattr(b, c)) for c in COLUMNS)
+    )
 
 
 def per_member_rate(model: Any, design: Any, count: int = 100) -> float:
@@ -66,42 +137,93 @@ def per_member_rate(model: Any, design: Any, count: int = 100) -> float:
     return count / (time.perf_counter() - t0)
 
 
-def run(samples: int = 10_000, cluster: bool = True) -> dict[str, Any]:
-    model = afc.reparameterize(afc.Plant.from_tf(P1), afc.HarmonicBasis(10.0, 3))
-    design = syn.hinf_fast(model, beta=BETA)
-    _campaign(model, design, 200, None)  # warm-up: imports, caches
-    out: dict[str, Any] = {"samples": samples}
-    out["sync"] = _campaign(model, design, samples, None)
-    out["threads"] = _campaign(model, design, samples, "threads")
-    out["per_member"] = per_member_rate(model, design)
-    same = out["sync"]["verdicts"] == out["threads"]["verdicts"]
+def malloc_tuned() -> bool:
+    """Whether this process was started with :data:`MALLOC_ENV`."""
+    return all(os.environ.get(k) == v for k, v in MALLOC_ENV.items())
+
+
+def run(
+    samples: int = 10_000, cluster: bool = True, repeats: int = 3, tuned: bool = True
+) -> dict[str, Any]:
+    """The measurements (module docstring); ``tuned``: workers with :data:`MALLOC_ENV`."""
+    model, design, data, specs = _inputs(samples)
+    _campaign(data, specs[:1000], None)  # warm-up: imports, caches
+    out: dict[str, Any] = {
+        "samples": samples,
+        "members": len(specs),
+        "malloc": "tuned" if malloc_tuned() else "default",
+        "workers_malloc": "tuned" if tuned else "default",
+        "load_before": os.getloadavg()[0],
+    }
+    schedulers: dict[str, Any] = {"sync": None, "threads": "threads"}
+    env = MALLOC_ENV if tuned else None
+    with contextlib.ExitStack() as stack:
+        if cluster:
+            c1, s1 = stack.enter_context(local_cluster(1, env=env))
+            c2, s2 = stack.enter_context(local_cluster(2, env=env))
+            out["startup"] = {"1": s1, "2": s2}
+            out["first_setup"] = {
+                "1": _campaign(data, specs[:1000], c1)["setup"],
+                "2": _campaign(data, specs[:1000], c2)["setup"],
+            }
+            schedulers |= {"dask1": c1, "dask2": c2}
+        rounds: dict[str, list[dict[str, Any]]] = {k: [] for k in schedulers}
+        for _ in range(repeats):
+            for key, sch in schedulers.items():
+                rounds[key].append(_campaign(data, specs, sch))
+    ref = rounds["sync"][0]["table"]
+    out["identical"] = all(_same(ref, r["table"]) for rows in rounds.values() for r in rows)
+    out["all_converged"] = all(v.value == "converged" for v in ref.verdicts)
+
+    def ratio(a: str, b: str) -> float:
+        return statistics.median(
+            x["rate"] / y["rate"] for x, y in zip(rounds[a], rounds[b], strict=True)
+        )
+
+    for key, rows in rounds.items():
+        best = max(rows, key=lambda r: r["rate"])
+        best.pop("table")
+        out[key] = best | {"rates": [r["rate"] for r in rows]}
+    out["threads_speedup"] = ratio("threads", "sync")
     if cluster:
-        with local_cluster() as (client, startup):
-            out["startup"] = startup
-            _campaign(model, design, 500, client)  # workers import afcsynth
-            out["dask"] = _campaign(model, design, samples, client)
-        same = same and out["sync"]["verdicts"] == out["dask"]["verdicts"]
-        out["dask_speedup"] = out["dask"]["rate"] / out["sync"]["rate"]
-    out["identical"] = bool(same)
-    out["cpu_rate"] = out["sync"]["members"] / out["sync"]["cpu"]
-    for key in ("sync", "threads", "dask"):
-        if key in out:
-            out[key].pop("verdicts")
-            out[key].pop("abscissa")
+        out["dask_speedup"] = ratio("dask2", "sync")
+        out["scaling"] = ratio("dask2", "dask1")
+        out["dask1_vs_sync"] = ratio("dask1", "sync")
+        out["cpu_overhead"] = out["dask2"]["cpu_us_per_member"] / out["sync"]["cpu_us_per_member"]
+    out["per_member"] = per_member_rate(model, design)
+    out["cpu_rate"] = 1e6 / out["sync"]["cpu_us_per_member"]
+    out["load_after"] = os.getloadavg()[0]
     return out
 
 
 def main(argv: list[str] | None = None) -> None:
-    """``python -m benchmarks.mc_bench [--json] [--samples N] [--no-cluster]``."""
+    """``python -m benchmarks.mc_bench [--json] [--samples N] [--repeats R] [--no-cluster]
+    [--default-malloc]``."""
     import argparse
     import json
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--samples", type=int, default=10_000)
+    ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--no-cluster", action="store_true")
+    ap.add_argument(
+        "--default-malloc",
+        action="store_true",
+        help="keep this process's allocator settings and the nanny's for the workers",
+    )
     args = ap.parse_args(argv)
-    res = run(args.samples, cluster=not args.no_cluster)
+    if not args.default_malloc and not malloc_tuned():
+        # glibc reads these at start-up only: run again with them
+        env = {**os.environ, **MALLOC_ENV}
+        argv_now = sys.argv[1:] if argv is None else argv
+        os.execve(sys.executable, [sys.executable, "-m", "benchmarks.mc_bench", *argv_now], env)
+    res = run(
+        args.samples,
+        cluster=not args.no_cluster,
+        repeats=args.repeats,
+        tuned=not args.default_malloc,
+    )
     if args.json:
         print(json.dumps(res))
         return

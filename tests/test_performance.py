@@ -98,13 +98,40 @@ def test_monte_carlo_targets() -> None:
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="issue 18 open: a two-worker LocalCluster is 0.79–0.80× in-process here "
-    "(idle, start-up excluded), target ≥ 1.7×",
+    reason="issue 18: not measurable in session 5 (load 8-17 on the 2 cores; at load 10-17 "
+    "the two workers ran at 0.83x in-process, their CPU per member equal to in-process's); "
+    "to be re-measured idle, then this mark removed",
     strict=False,
 )
 def test_monte_carlo_cluster_scaling_target() -> None:
+    """Two LocalCluster workers ≥ 1.7× the in-process synchronous rate (start-up and the
+    workers' imports excluded), the stricter of the bench's two ratios: a worker of the
+    cluster is never faster than the in-process run, so 2 workers / 1 worker is larger.
+    The tables of every scheduler are identical bit for bit."""
     out = _bench("mc_bench", "--samples", "10000")
+    assert out["identical"] and out["malloc"] == out["workers_malloc"] == "tuned", out
     assert out["dask_speedup"] >= 1.7, out
+    assert out["scaling"] >= 1.7, out
+
+
+@pytest.mark.slow
+def test_monte_carlo_bench_small() -> None:
+    """The bench's measurement itself on a small campaign (two cluster start-ups: ~10 s
+    idle, a minute at load 15; tests/test_robust_executor.py is the quick check): every
+    scheduler's table is the synchronous one, the cluster's start-up and set-up are
+    reported apart from its rate, and the workers' CPU per member is the in-process one
+    within a loaded machine's noise
+    (the bench runs the workers and itself with the same allocator settings)."""
+    out = _bench("mc_bench", "--samples", "1500", "--repeats", "1")
+    assert out["identical"] and out["all_converged"] and out["members"] == 1546
+    assert out["malloc"] == out["workers_malloc"] == "tuned"
+    for key in ("sync", "threads", "dask1", "dask2"):
+        assert out[key]["rate"] > 0 and out[key]["chunks"] == 4, key
+    assert out["sync"]["setup"] == 0.0 and out["dask2"]["setup"] > 0.0
+    assert out["startup"]["2"] > 0.0 and out["first_setup"]["2"] > 0.0
+    worker = out["dask2"]["workers_cpu"] / out["members"]
+    inproc = out["sync"]["cpu"] / out["members"]
+    assert worker < 3.0 * inproc, out
 
 
 def test_full_benchmark_run_carries_the_separately_measured_sections() -> None:

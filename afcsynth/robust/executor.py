@@ -15,10 +15,24 @@ a ``distributed.Client``               that client (left open)
 a cluster (``.scheduler_address``)     a client on that cluster (closed after)
 =====================================  =================================================
 
-The shared :class:`~afcsynth.robust.batch.LoopData` is sent once (``Client.scatter``
-with ``broadcast=True``); each task then carries only its chunk of members. The chunks,
-and hence the numbers, do not depend on the scheduler. A tqdm bar counts evaluated
-members when ``progress=True``.
+On a cluster the set-up comes first and is timed apart from the evaluation
+(:attr:`ExecutorInfo.setup_time`): every worker imports the evaluation modules
+(:func:`afcsynth.robust.wire.warm_worker`) and receives the shared
+:class:`~afcsynth.robust.batch.LoopData` once (``Client.scatter`` with
+``broadcast=True``). Each task then carries only its chunk of members, and its rows come
+back, in the compact form of :mod:`afcsynth.robust.wire` (stacked arrays, not one object
+per member: the client shares the cores with the workers of a local cluster), with BLAS
+pinned to one thread in the worker. In-process, BLAS is pinned around the whole
+computation (:func:`afcsynth._threads.blas_threads`).
+
+The chunks are ``chunk_size`` consecutive members whatever the scheduler, never sized by
+the workers' count or throughput: the batched kernels' last bits depend on a stack's
+size, so fixed chunks are what make a cluster's numbers the in-process numbers bit for
+bit. The default, :data:`CHUNK_SIZE` = 500 members (about 70 ms of work), is where the
+batched kernels are cheapest per member (measured 183, 147, 132, 140, 156 µs per member
+of Example 4.3 for chunks of 100, 250, 500, 1000, 2000) and leaves 20 tasks for a
+10 000-member campaign to balance over the workers. A tqdm bar counts evaluated members
+when ``progress=True``.
 """
 
 from __future__ import annotations
@@ -29,13 +43,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from afcsynth._threads import blas_threads
 from afcsynth.errors import AfcsynthError
 from afcsynth.robust.batch import LoopData
 from afcsynth.robust.evaluate import evaluate_chunk
 from afcsynth.robust.sampling import DeltaSpec
 from afcsynth.robust.verdict import SampleTable
+from afcsynth.robust.wire import pack_members, remote_chunk, unpack_rows, warm_worker
 
-__all__ = ["ExecutorError", "ExecutorInfo", "run_chunks"]
+__all__ = ["CHUNK_SIZE", "ExecutorError", "ExecutorInfo", "run_chunks"]
 
 _LOCAL = {
     None: "synchronous",
@@ -43,6 +59,9 @@ _LOCAL = {
     "sync": "synchronous",
     "threads": "threads",
 }
+
+CHUNK_SIZE = 500
+"""Default members per task (see the module docstring for the measurement)."""
 
 CONNECT_TIMEOUT = 3.0
 """Seconds to wait for a Dask scheduler before giving up with a clear message."""
@@ -67,7 +86,11 @@ class ExecutorInfo:
     chunks, chunk_size : int
         Number of tasks and members per task.
     wall_time : float
-        Seconds spent evaluating the members (excluding the worst-case analysis).
+        Seconds spent evaluating the members (excluding the worst-case analysis and the
+        set-up): from the first task sent to the finished table.
+    setup_time : float
+        Seconds before that: connecting to the cluster, importing the evaluation modules
+        in its workers and sending them the loop data (0 in-process).
     """
 
     mode: str
@@ -76,6 +99,7 @@ class ExecutorInfo:
     chunks: int
     chunk_size: int
     wall_time: float
+    setup_time: float = 0.0
 
 
 def _progress(bar: Any, prefix: str) -> Any:
@@ -108,9 +132,14 @@ def _run_local(
         )
         for i, chunk in enumerate(chunks)
     ]
-    with _progress(bar, prefix):
+    with _progress(bar, prefix), blas_threads(_states(data)):
         out = dask.compute(*tasks, scheduler=mode)
     return list(out)
+
+
+def _states(data: LoopData) -> int:
+    """The order of the loop without Δ (what :func:`blas_threads` sizes BLAS by)."""
+    return int(data.A.shape[0]) + int(data.Ac.shape[0])
 
 
 def _client(scheduler: Any) -> tuple[Any, bool]:
@@ -136,24 +165,34 @@ def _client(scheduler: Any) -> tuple[Any, bool]:
     )
 
 
+def _setup(client: Any, data: LoopData) -> Any:
+    """Import the evaluation modules in every worker and send them the loop data once."""
+    client.run(warm_worker)
+    [shared] = client.scatter([data], broadcast=True, hash=False)
+    return shared
+
+
 def _run_distributed(
-    client: Any, data: LoopData, chunks: Sequence[Sequence[DeltaSpec]], bar: Any
-) -> list[SampleTable]:
+    client: Any,
+    shared: Any,
+    specs: Sequence[DeltaSpec],
+    chunks: Sequence[Sequence[DeltaSpec]],
+    bar: Any,
+) -> SampleTable:
     from distributed import as_completed
 
-    [shared] = client.scatter([data], broadcast=True, hash=False)
     prefix = f"robust-chunk-{uuid.uuid4().hex}"
     futures = [
-        client.submit(evaluate_chunk, shared, list(chunk), key=f"{prefix}-{i}", pure=False)
+        client.submit(remote_chunk, shared, pack_members(chunk), key=f"{prefix}-{i}", pure=False)
         for i, chunk in enumerate(chunks)
     ]
-    done: dict[str, SampleTable] = {}
+    done: dict[str, Any] = {}
     for fut, result in as_completed(futures, with_results=True, loop=client.loop):
         done[fut.key] = result
-        bar.update(len(result))
-    out = [done[fut.key] for fut in futures]
-    client.cancel([shared, *futures])
-    return list(out)
+        bar.update(result.deltas.count)
+    parts = [done[fut.key] for fut in futures]
+    client.cancel(futures)
+    return unpack_rows(parts, specs)
 
 
 def run_chunks(
@@ -161,7 +200,7 @@ def run_chunks(
     specs: Sequence[DeltaSpec],
     *,
     scheduler: Any = None,
-    chunk_size: int = 250,
+    chunk_size: int = CHUNK_SIZE,
     progress: bool = False,
 ) -> tuple[SampleTable, ExecutorInfo]:
     """Evaluate every member, ``chunk_size`` per task, on the chosen scheduler.
@@ -175,7 +214,7 @@ def run_chunks(
     scheduler : None, str, distributed.Client or a cluster
         Where the chunks run (see the module docstring's table).
     chunk_size : int
-        Members per task, ≥ 1.
+        Members per task, ≥ 1 (the same chunks on every scheduler).
     progress : bool
         Show a tqdm bar counting evaluated members.
 
@@ -194,12 +233,14 @@ def run_chunks(
     from tqdm.auto import tqdm
 
     chunks = [list(specs[i : i + chunk_size]) for i in range(0, len(specs), chunk_size)]
-    start = time.perf_counter()
+    setup = 0.0
     bar = tqdm(total=len(specs), unit="Δ", desc="robustness", disable=not progress)
     try:
         if scheduler is None or (isinstance(scheduler, str) and scheduler in _LOCAL):
             mode = _LOCAL[scheduler]
+            start = time.perf_counter()
             parts = _run_local(mode, data, chunks, bar) if chunks else []
+            table = SampleTable.concatenate(parts)
             address, workers = None, 1
         elif isinstance(scheduler, str) and "://" not in scheduler:
             raise ExecutorError(
@@ -207,9 +248,15 @@ def run_chunks(
                 "address such as 'tcp://127.0.0.1:8786'."
             )
         else:
+            begin = time.perf_counter()
             client, owned = _client(scheduler)
             try:
-                parts = _run_distributed(client, data, chunks, bar) if chunks else []
+                shared = _setup(client, data)
+                start = time.perf_counter()
+                setup = start - begin
+                table = _run_distributed(client, shared, specs, chunks, bar)
+                wall = time.perf_counter() - start
+                client.cancel([shared])
                 address = str(client.scheduler.address)
                 workers = len(client.scheduler_info().get("workers", {}))
             finally:
@@ -218,8 +265,7 @@ def run_chunks(
             mode = "distributed"
     finally:
         bar.close()
-    table = SampleTable.concatenate(parts)
-    info = ExecutorInfo(
-        mode, address, workers, len(chunks), chunk_size, time.perf_counter() - start
-    )
+    if mode != "distributed":
+        wall = time.perf_counter() - start
+    info = ExecutorInfo(mode, address, workers, len(chunks), chunk_size, wall, setup)
     return table, info

@@ -39,7 +39,7 @@ from afcsynth.lti import frequency_response
 from afcsynth.reparam import DisturbanceModel
 from afcsynth.robust.baseline import baseline_tail
 from afcsynth.robust.batch import LoopData, loop_data
-from afcsynth.robust.executor import run_chunks
+from afcsynth.robust.executor import CHUNK_SIZE, run_chunks
 from afcsynth.robust.report import RobustnessReport
 from afcsynth.robust.sampling import (
     DEFAULT_EPS,
@@ -268,7 +268,7 @@ def verify_robustness(
     progress: bool = False,
     extra: Sequence[Any] = (),
     orders: Sequence[int] = DEFAULT_ORDERS,
-    chunk_size: int = 250,
+    chunk_size: int = CHUNK_SIZE,
     eps: float = DEFAULT_EPS,
     search_starts: int = 3,
     search_maxfev: int = 150,
@@ -311,7 +311,8 @@ def verify_robustness(
     orders : sequence of int
         Orders of the random Δ̃.
     chunk_size : int
-        Members per task.
+        Members per task (:data:`afcsynth.robust.executor.CHUNK_SIZE`, 500, by default);
+        the same chunks, and so the same numbers, on every scheduler.
     eps : float
         Members have size at most 1 − ε.
     search_starts, search_maxfev : int
