@@ -166,3 +166,46 @@ def test_two_worker_cluster_gives_the_synchronous_table_bit_for_bit(
     while cluster.who_has() and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not cluster.who_has()
+
+
+_FAULTS = """
+import json, resource, numpy as np
+from afcsynth.robust.allocator import roomy_heap
+
+def faults():
+    f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(50):
+        a = np.ones(1 << 17)  # 1 MiB, above the fixed 128 KiB mmap threshold
+        del a
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0
+
+outside = faults()
+with roomy_heap() as raised:
+    faults()  # the heap grows once
+    inside = faults()
+print(json.dumps({"raised": raised, "outside": outside, "inside": inside, "after": faults()}))
+"""
+
+
+@pytest.mark.parametrize("nanny", [True, False])
+def test_roomy_heap_only_where_dasks_nanny_fixed_the_thresholds(nanny: bool) -> None:
+    """With the nanny's MALLOC_TRIM_THRESHOLD_ a 1 MiB array faults in all 256 of its pages
+    on every allocation; inside roomy_heap it reuses the heap (no faults), and the nanny's
+    thresholds are back afterwards. Without that variable (adaptive thresholds) it does
+    nothing."""
+    import json
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])
+    if nanny:
+        env["MALLOC_TRIM_THRESHOLD_"] = "65536"
+    res = subprocess.run(
+        [sys.executable, "-c", _FAULTS], env=env, capture_output=True, text=True, check=True
+    )
+    out = json.loads(res.stdout)
+    assert out["raised"] is nanny
+    if nanny:
+        assert out["outside"] >= 50 * 200 and out["after"] >= 50 * 200, out
+        assert out["inside"] < 100, out

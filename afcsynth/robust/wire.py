@@ -186,7 +186,9 @@ def remote_chunk(data: Any, packed: PackedMembers) -> PackedRows:
     """Evaluate a packed chunk (on a worker) and pack its rows.
 
     BLAS is pinned by :func:`afcsynth._threads.blas_threads` for the loop's size (one
-    thread at these sizes), whatever the worker's environment.
+    thread at these sizes), whatever the worker's environment, and the allocator's
+    thresholds raised for the chunk where Dask's nanny fixed them
+    (:func:`afcsynth.robust.allocator.roomy_heap`).
 
     Parameters
     ----------
@@ -196,10 +198,12 @@ def remote_chunk(data: Any, packed: PackedMembers) -> PackedRows:
         The chunk.
     """
     from afcsynth._threads import blas_threads
+    from afcsynth.robust.allocator import roomy_heap
     from afcsynth.robust.evaluate import evaluate_chunk
 
     specs = unpack_members(packed)
-    with blas_threads(int(np.shape(data.A)[0]) + int(np.shape(data.Ac)[0])):
+    states = int(np.shape(data.A)[0]) + int(np.shape(data.Ac)[0])
+    with roomy_heap(), blas_threads(states):
         table = evaluate_chunk(data, specs)
     columns = np.stack([np.asarray(getattr(table, c), dtype=float) for c in ROW_COLUMNS])
     return PackedRows(columns, tuple(v.value for v in table.verdicts), pack_systems(table.deltas))
