@@ -105,8 +105,9 @@ def test_monte_carlo_targets() -> None:
 )
 def test_monte_carlo_cluster_scaling_target() -> None:
     """Two LocalCluster workers ≥ 1.7× the in-process synchronous rate (start-up and the
-    workers' imports excluded), the stricter of the bench's two ratios: a worker of the
-    cluster is never faster than the in-process run, so 2 workers / 1 worker is larger.
+    workers' imports excluded), the stricter of the bench's two ratios (with the same
+    allocator on both sides a worker is no faster than the in-process run), and 2 workers
+    against 1 worker of the same cluster.
     The tables of every scheduler are identical bit for bit."""
     out = _bench("mc_bench", "--samples", "10000")
     assert out["identical"] and out["malloc"] == out["workers_malloc"] == "tuned", out
