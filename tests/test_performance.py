@@ -98,9 +98,9 @@ def test_monte_carlo_targets() -> None:
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="issue 18: not measurable in session 5 (load 8-17 on the 2 cores; at load 10-17 "
-    "the two workers ran at 0.83x in-process, their CPU per member equal to in-process's); "
-    "to be re-measured idle, then this mark removed",
+    reason="issue 18: not measurable in session 5: at load 7-10 the session's processes share "
+    "one autogroup slice of the 2 cores (2 workers 0.81x in-process, 0.96x 1 worker; workers' "
+    "CPU per member 157-173 us against 153 in-process); re-measure idle, then drop this mark",
     strict=False,
 )
 def test_monte_carlo_cluster_scaling_target() -> None:

@@ -30,9 +30,9 @@ the workers' count or throughput: the batched kernels' last bits depend on a sta
 size, so fixed chunks are what make a cluster's numbers the in-process numbers bit for
 bit. The default, :data:`CHUNK_SIZE` = 500 members (about 70 ms of work), is where the
 batched kernels are cheapest per member (measured 183, 147, 132, 140, 156 µs per member
-of Example 4.3 for chunks of 100, 250, 500, 1000, 2000) and leaves 20 tasks for a
-10 000-member campaign to balance over the workers. A tqdm bar counts evaluated members
-when ``progress=True``.
+of Example 4.3 for chunks of 100, 250, 500, 1000, 2000) and leaves 21 tasks for
+Example 4.3's 10 046-member campaign to balance over the workers. A tqdm bar counts
+evaluated members when ``progress=True``.
 """
 
 from __future__ import annotations
