@@ -575,23 +575,24 @@ def test_disk_drive_modal_certifies_with_the_gramian_infimum() -> None:
         for wi, z, g in zip(w, HDD_ZETA, HDD_GAIN, strict=True)
     )
     assert np.allclose(model.p1, direct, rtol=1e-12, atol=0.0)
-    start = time.perf_counter()
+    # CPU seconds, not wall: the limits are about this code, not the machine's other load
+    start = time.process_time()
     design = afc.synthesis.hinf_fast(model, decay=HDD_DECAY)
     report = verify_certificate(design.certificate)
-    assert time.perf_counter() - start < 2.0
+    assert time.process_time() - start < 2.0
     assert report.success, report.first_failure
     star = _independent_gamma_star(model, HDD_DECAY)
     assert design.diagnostics.extra["gamma_inf"] == pytest.approx(star, rel=1e-8)
     assert report.margins["p1_relative_error_bound"] < 1e-12
-    start = time.perf_counter()
+    start = time.process_time()
     d = afc.synthesis.hinf(model, decay=HDD_DECAY)
-    assert d.certified and time.perf_counter() - start < 2.0
+    assert d.certified and time.process_time() - start < 2.0
     # hinf's bound is the closed-form infimum (polished), backed off: same as hinf_fast
     assert d.certificate.gamma == pytest.approx(design.certificate.gamma, rel=1e-9)
-    start = time.perf_counter()
+    start = time.process_time()
     d = afc.synthesis.refine(model, beta=1.0 / (2.0 * model.interpolation_bound), max_rounds=2)
     assert d.certified, d.diagnostics.message
-    assert time.perf_counter() - start < 3.0
+    assert time.process_time() - start < 3.0
 
 
 def test_disk_drive_companion_form_certifies_about_the_users_tf() -> None:
