@@ -58,7 +58,13 @@ def _certify_discrete(text: str, problem: Any, args: argparse.Namespace) -> int:
     binding to the spec's sampled problem (exit 1 saying what differs)."""
     from afcsynth.certificate import verify_certificate_file
 
-    report = verify_certificate_file(text)
+    if problem is not None and problem.sampling is not None:
+        from afcsynth.discrete.verify import verify_discrete_file
+
+        # the claim about the plant as the spec describes it (not only the stored one)
+        report = verify_discrete_file(text, source=problem.stable_plant.source)
+    else:
+        report = verify_certificate_file(text)
     if not report.readable:
         raise SpecError(f"is not a design or certificate file: {report.first_failure}", args.design)
     doc, lines, ok = report.to_dict(), report.summary(), report.success

@@ -17,8 +17,15 @@ verifier (:func:`verify_discrete_certificate`) trusts none of the synthesis:
 3. Cross-checks in floating point: the spectral radius of A_z − LC_z is below ρ, and
    ‖K_L‖∞ from :func:`afcsynth.norms_discrete.hinf_norm_discrete` is below γ.
 
-The claim is about the plant as stored (its realisation), sampled exactly as described;
-the ``controller`` block of a design file is arithmetic on the same data and is compared
+4. The plant as the user described it (``source``: tf, zpk, modes, ss, loop — stored
+   with the certificate, or given by ``certify --spec``): P̄1(z_k) is evaluated from those
+   numbers by a second route (:mod:`afcsynth.discrete.source_response`: mpmath
+   realisation and matrix exponential, two precisions), and the LMI of step 2 is proved
+   again with the data error of C_z widened by |P̄1,user(z_k) − p̂_k| + the estimate of
+   the mpmath error. When it holds, the claim is about the user's plant; otherwise it is
+   about the stored realisation only, and the report says by how much the two differ.
+
+The ``controller`` block of a design file is arithmetic on the same data and is compared
 with its recomputation, not proved.
 """
 
@@ -52,6 +59,7 @@ from afcsynth._rigorous import (
 from afcsynth.certificate.report import CertificateReport, FailureCode, invalid, refused
 from afcsynth.errors import AfcsynthError, RangeError
 from afcsynth.harmonics import HarmonicBasis
+from afcsynth.lti.source import PlantSource
 from afcsynth.reparam import harmonic_row
 
 __all__ = [
@@ -99,6 +107,9 @@ class DiscreteCertificate:
         The producing method.
     sha256 : str or None
         Content hash (set by :meth:`to_dict`, checked when present).
+    source : PlantSource or None
+        The plant's u → y path as the user described it (None in files written before it
+        was stored: the claim is then about the realisation unless a spec supplies it).
     """
 
     A: NDArray[np.float64]
@@ -117,6 +128,7 @@ class DiscreteCertificate:
     radius: float
     method: str = "hinf"
     sha256: str | None = None
+    source: PlantSource | None = None
 
     @classmethod
     def for_model(
@@ -139,20 +151,23 @@ class DiscreteCertificate:
         """
         pl, b = model.plant, model.basis
         p = np.asarray(P, dtype=float)
+        source = getattr(pl, "source", None)
         return cls(
             readonly(pl.A), readonly(pl.B), readonly(pl.C), float(pl.D), b.period, b.harmonics,
             b.dc, model.sample_time, model.delay, model.form,
             readonly(np.asarray(L, dtype=float).reshape(-1, 1)), readonly((p + p.T) / 2),
             float(gamma), float(radius),
+            source=source if isinstance(source, PlantSource) else None,
         )  # fmt: skip
 
     def _content(self) -> dict[str, Any]:
+        extra = {} if self.source is None else {"source": self.source.to_dict()}
         return {
             "A": self.A.tolist(), "B": self.B[:, 0].tolist(), "C": self.C[0].tolist(),
             "D": self.D, "period": self.period, "harmonics": list(self.harmonics),
             "dc": self.dc, "sample_time": self.sample_time, "delay": self.delay,
             "form": self.form, "L": self.L[:, 0].tolist(), "P": self.P.tolist(),
-            "gamma": self.gamma, "radius": self.radius, "method": self.method,
+            "gamma": self.gamma, "radius": self.radius, "method": self.method, **extra,
         }  # fmt: skip
 
     def content_hash(self) -> str:
@@ -186,22 +201,60 @@ class DiscreteCertificate:
             readonly(np.asarray(doc["L"], float).reshape(-1, 1)),
             readonly(np.asarray(doc["P"], float)), float(doc["gamma"]), float(doc["radius"]),
             str(doc["method"]), None if doc.get("sha256") is None else str(doc["sha256"]),
+            None if doc.get("source") is None else _read_source(doc["source"]),
         )  # fmt: skip
 
-    def claim(self) -> str:
-        """What the certificate proves, in words."""
+    def claim(self, about: str = "plant", source: PlantSource | None = None) -> str:
+        """What the certificate proves, in words.
+
+        Parameters
+        ----------
+        about : str
+            Which plant was sampled: ``"plant"`` (unqualified), ``"source"`` (the plant as
+            the user described it, named by its form) or ``"realisation"`` (the stored
+            (A, B, C, D) only).
+        source : PlantSource, optional
+            The description named for ``"source"`` (default: :attr:`source`).
+        """
+        what = {
+            "plant": "plant",
+            "source": f"the plant as given ({_form_name(source or self.source)})",
+            "realisation": "the stored realisation (A, B, C, D) of the plant",
+        }[about]
         return (
             f"||K_L||inf < {self.gamma:.6g} on the unit circle and spectral radius of "
-            f"A_z - L C_z < {self.radius:.6g}: discrete DOB-AFC ({self.form} form), plant "
+            f"A_z - L C_z < {self.radius:.6g}: discrete DOB-AFC ({self.form} form), {what} "
             f"sampled by zero-order hold at T_s = {self.sample_time:g} s with input delay "
             f"{self.delay:g} s"
         )
 
 
+def _read_source(value: Any) -> PlantSource:
+    if not isinstance(value, Mapping) or not isinstance(value.get("data"), Mapping):
+        raise ValueError("source must be {'form': ..., 'data': {...}}")
+    return PlantSource.from_dict(value)
+
+
+def _form_name(source: PlantSource | None) -> str:
+    if source is None:
+        return "unknown form"
+    if source.form == "loop":
+        inner = "/".join(str(source.data[k]["form"]) for k in ("G", "C") if k in source.data)
+        return f"loop G/(1 + CG), {inner}"
+    return source.form
+
+
 @dataclass(frozen=True)
 class DiscreteCertificateReport(CertificateReport):
     """A :class:`~afcsynth.certificate.CertificateReport` whose ``decay`` is the radius ρ
-    and whose summary states the discrete claim (unit circle, T_s, τ, form)."""
+    and whose summary states the discrete claim (unit circle, T_s, τ, form).
+
+    ``about_source`` is True when the claim is proved about the plant as the user described
+    it, False when only about the stored realisation (``source_note`` says by how much the
+    two differ), None when no description was available."""
+
+    about_source: bool | None = None
+    source_note: str = ""
 
     @property
     def proof(self) -> str:
@@ -212,7 +265,15 @@ class DiscreteCertificateReport(CertificateReport):
         """One line: the discrete claim proved, or the first failure."""
         if not self.success:
             return f"INVALID: {self.first_failure}"
+        if self.about_source is False:
+            return (f"valid (discrete time) for the stored realisation only: {self.claim} "
+                    f"({self.proof}); {self.source_note}")  # fmt: skip
         return f"valid (discrete time): {self.claim} ({self.proof})"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready data, with ``about_source`` and ``source_note``."""
+        return {**super().to_dict(), "about_source": self.about_source,
+                "source_note": self.source_note}  # fmt: skip
 
 
 def _lmi(
@@ -259,7 +320,12 @@ def _prove(name: str, mat: NDArray[Any], err: NDArray[np.float64], arith: Any) -
     return prove_pd(ms, e, arith)
 
 
-def _check(cert: DiscreteCertificate) -> tuple[list[tuple[FailureCode, str]], dict[str, float]]:
+_Ctx = dict[str, Any]
+
+
+def _check(
+    cert: DiscreteCertificate,
+) -> tuple[list[tuple[FailureCode, str]], dict[str, float], _Ctx]:
     from afcsynth.discrete.bounds import sampled_response_bound
     from afcsynth.discrete.model import FORMS
     from afcsynth.discrete.sampling import check_nyquist, harmonic_angles, rotation_matrix
@@ -278,7 +344,7 @@ def _check(cert: DiscreteCertificate) -> tuple[list[tuple[FailureCode, str]], di
     ll = as_matrix("L", cert.L, (n, 1))
     p = as_matrix("P", cert.P, (n, n))
     if not np.array_equal(p, p.T):
-        return [(FailureCode.ASYMMETRIC, "P is not exactly symmetric")], {}
+        return [(FailureCode.ASYMMETRIC, "P is not exactly symmetric")], {}, {}
     z = harmonic_angles(basis, cert.sample_time)
     p_hat, e = sampled_response_bound(
         cert.A, cert.B, cert.C, cert.D, cert.sample_time, cert.delay, z
@@ -286,11 +352,12 @@ def _check(cert: DiscreteCertificate) -> tuple[list[tuple[FailureCode, str]], di
     margins: dict[str, float] = {"cd_error_bound": float(np.max(e)) if e.size else 0.0}
     if not np.all(np.isfinite(e)):
         return [(FailureCode.ILL_CONDITIONED, "P̄1(e^(jω_kT_s)) cannot be bounded rigorously "
-                 "(zI − Φ is too ill-conditioned at a harmonic)")], margins  # fmt: skip
+                 "(zI − Φ is too ill-conditioned at a harmonic)")], margins, {}  # fmt: skip
     c_z = np.asarray(harmonic_row(p_hat, basis))
     e_c = basis.per_state(e).reshape(1, -1)
     a_z = np.asarray(rotation_matrix(basis, cert.sample_time))
     f = basis.F_d if cert.form == "predictor" else basis.F_d @ a_z.T
+    ctx: _Ctx = {"basis": basis, "p": p, "L": ll, "A_z": a_z, "F": f, "p_hat": p_hat, "e": e}
     proofs: dict[str, PDProof] = {}
     for arith in (DOUBLE, EXTENDED) if HAS_EXTENDED else (DOUBLE,):
         proofs["P"] = _prove("P", p.astype(arith.dtype), np.zeros(p.shape), arith)
@@ -318,10 +385,50 @@ def _check(cert: DiscreteCertificate) -> tuple[list[tuple[FailureCode, str]], di
         if not norm < cert.gamma:
             fails.append((FailureCode.GAMMA_BELOW_NORM,
                           f"‖K_L‖∞ = {norm:.8g} is not below γ = {cert.gamma:.8g}"))  # fmt: skip
-    return fails, margins
+    return fails, margins, ctx
 
 
-def verify_discrete_certificate(cert: Any, *, gain: ArrayLike | None = None) -> CertificateReport:
+def _source_check(cert: DiscreteCertificate, source: PlantSource, ctx: _Ctx,
+                  margins: dict[str, float]) -> tuple[bool, str]:  # fmt: skip
+    """Step 4 of the module docstring: is the proof also about the plant as given?"""
+    from afcsynth.discrete.source_response import sampled_source_response
+
+    basis = ctx["basis"]
+    user = sampled_source_response(
+        source, sample_time=cert.sample_time, delay=cert.delay, period=cert.period,
+        orders=basis.orders,
+    )  # fmt: skip
+    p_hat, e = ctx["p_hat"], ctx["e"]
+    gap = np.abs(user.values - p_hat)
+    rel = gap / np.abs(user.values)
+    # |P̄1,user − p̂| ≤ gap + |user error| + the double rounding of the gap (covered by 4u)
+    widened = e + (gap + user.error) * (1.0 + 4.0 * U)
+    margins["source_mismatch"] = float(np.max(rel, initial=0.0))
+    margins["source_error_estimate"] = float(np.max(user.error / np.abs(user.values), initial=0.0))
+    c_z = np.asarray(harmonic_row(p_hat, basis))
+    e_c = basis.per_state(widened).reshape(1, -1)
+    proven = False
+    for arith in (DOUBLE, EXTENDED) if HAS_EXTENDED else (DOUBLE,):
+        mat, err = _lmi(ctx["p"], ctx["L"], ctx["A_z"], c_z, e_c, ctx["F"], cert.gamma,
+                        cert.radius, arith)  # fmt: skip
+        if _prove("LMI", mat, err, arith).proven:
+            proven = True
+            break
+    margins["source_proven"] = float(proven)
+    k = int(np.argmax(rel))
+    order = basis.orders[k]
+    note = (f"the stored realisation differs from the plant as given ({_form_name(source)}) "
+            f"by {float(rel[k]):.3g} relative at harmonic {order} (P̄1(e^(jω_kT_s)) from the "
+            f"user's numbers {complex(user.values[k]):.8g}, from the realisation "
+            f"{complex(p_hat[k]):.8g})")  # fmt: skip
+    if not proven:
+        note += ": beyond what the proved LMI margin absorbs"
+    return proven, note
+
+
+def verify_discrete_certificate(
+    cert: Any, *, gain: ArrayLike | None = None, source: PlantSource | None = None
+) -> CertificateReport:
     """Check a discrete certificate independently (module docstring); never raises.
 
     Parameters
@@ -331,6 +438,10 @@ def verify_discrete_certificate(cert: Any, *, gain: ArrayLike | None = None) -> 
     gain : array_like, optional
         The gain the certificate must be about (a design's L); another one fails with
         ``gain_mismatch``.
+    source : PlantSource, optional
+        The plant as the user described it (e.g. read from the spec by ``certify
+        --spec``); default: the certificate's own ``source``. The claim is made about it
+        when the proof also holds for its sampled response (module docstring, step 4).
 
     Returns
     -------
@@ -344,12 +455,18 @@ def verify_discrete_certificate(cert: Any, *, gain: ArrayLike | None = None) -> 
     pre: list[tuple[FailureCode, str]] = []
     if cert.sha256 is not None and cert.sha256 != cert.content_hash():
         pre.append((FailureCode.HASH_MISMATCH, "content hash mismatch: the certificate was edited"))
+    src = source if source is not None else cert.source
+    about: bool | None = None
+    note = ""
     try:
-        fails, margins = _check(cert)
+        fails, margins, ctx = _check(cert)
+        if src is not None and not fails and not pre:
+            about, note = _source_check(cert, src, ctx, margins)
     except (AfcsynthError, ValueError, TypeError, IndexError, KeyError, ArithmeticError) as exc:
         return invalid(FailureCode.MALFORMED, f"malformed discrete certificate: {exc}", start)
     fails = pre + fails
     ok = not fails
+    which = "plant" if about is None else ("source" if about else "realisation")
     report = DiscreteCertificateReport(
         success=ok,
         bound=cert.gamma if ok else math.inf,
@@ -360,8 +477,10 @@ def verify_discrete_certificate(cert: Any, *, gain: ArrayLike | None = None) -> 
         failure_codes=tuple(c for c, _ in fails),
         method="discrete BRL: rounding-aware Cholesky (double/extended), rigorous expm "
         "and resolvent bounds for C_z; discrete H-infinity norm cross-check",
-        claim=cert.claim(),
+        claim=cert.claim(which, src),
         elapsed=time.perf_counter() - start,
+        about_source=about,
+        source_note=note if about is False else "",
     )
     if gain is not None:
         g = np.asarray(gain, dtype=float).reshape(-1, 1)

@@ -16,6 +16,7 @@ from afcsynth.discrete.certificate import (
     verify_discrete_certificate,
 )
 from afcsynth.errors import SpecError
+from afcsynth.lti.source import PlantSource
 
 __all__ = ["CONTROLLER_RTOL", "is_discrete_document", "verify_discrete_file"]
 
@@ -62,7 +63,7 @@ def _controller_mismatch(doc: dict[str, Any]) -> str | None:
     return None
 
 
-def verify_discrete_file(text: str) -> CertificateReport:
+def verify_discrete_file(text: str, *, source: PlantSource | None = None) -> CertificateReport:
     """Verify a discrete design file (its certificate, gain and controller block) or a
     discrete certificate file.
 
@@ -70,6 +71,10 @@ def verify_discrete_file(text: str) -> CertificateReport:
     ----------
     text : str
         The file's content.
+    source : PlantSource, optional
+        The plant as the user described it (``certify --spec`` reads it from the spec);
+        default: the one stored in the certificate. The claim is about it when the proof
+        also holds for it (:func:`~afcsynth.discrete.verify_discrete_certificate`).
 
     Raises
     ------
@@ -97,8 +102,8 @@ def verify_discrete_file(text: str) -> CertificateReport:
     except (KeyError, TypeError, ValueError) as exc:
         raise SpecError(f"the discrete certificate cannot be read: {exc!r}", "certificate") from exc
     if doc["kind"] == DISCRETE_CERTIFICATE_KIND:
-        return verify_discrete_certificate(cert)
-    report = verify_discrete_certificate(cert, gain=doc.get("L"))
+        return verify_discrete_certificate(cert, source=source)
+    report = verify_discrete_certificate(cert, gain=doc.get("L"), source=source)
     if report.success:
         why: str | None
         try:
