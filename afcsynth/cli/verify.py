@@ -13,6 +13,11 @@ from afcsynth.cli._args import MAX_SAMPLES, samples, seed, show_progress
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
+    from afcsynth.spec import load_spec
+
+    problem = load_spec(args.spec)
+    if problem.sampling is not None:
+        return _cmd_sampled(args, problem)
     from afcsynth.robust import verify_command
     from afcsynth.robust.plots import plot_nyquist, plot_rms_histogram
 
@@ -48,6 +53,51 @@ def _identity(spec: str) -> str:
     from afcsynth.spec import load_spec
 
     return model_identity(load_spec(spec).model())
+
+
+def _cmd_sampled(args: argparse.Namespace, problem: Any) -> int:
+    """A spec with ``[sampling]``: the discrete design judged on sampled uncertain plants
+    (:func:`afcsynth.robust.verify_sampled.verify_sampled`)."""
+    from afcsynth.cli._sampled import read_sampled_design
+    from afcsynth.errors import SpecError
+    from afcsynth.robust.verify_sampled import verify_sampled
+
+    for flag, value in (("--figures", args.figures), ("--scheduler", args.scheduler)):
+        if value:
+            raise SpecError(f"{flag} is not available for sampled designs; drop it", flag)
+    design = read_sampled_design(problem, args.design)
+    unc = problem.uncertainty
+    family: tuple[Any, ...] = ()
+    fam = None
+    if args.family:
+        from afcsynth.robust.family_check import load_family
+
+        fam = load_family(problem, args.family)
+    elif unc.beta is None and unc.weight is None and unc.family is not None:
+        from afcsynth.robust.family import PlantFamily
+
+        fam = PlantFamily.from_spec(problem.stable_plant, unc.family)
+    if fam is not None:
+        if fam.measured:
+            raise SpecError("a measured family has no models to sample; give plant members",
+                            args.family or "uncertainty.family")  # fmt: skip
+        family = tuple(zip(fam.names, fam.deltas(), strict=True))
+    elif unc.beta is None and unc.weight is None and unc.delta is None:
+        raise SpecError("has no beta, weight, delta or family; add [uncertainty] beta = ...",
+                        "uncertainty")  # fmt: skip
+    report = verify_sampled(
+        design, problem=problem, samples=0 if fam is not None else args.samples,
+        seed=args.seed, family=family, progress=show_progress(args), spec_set=fam is None,
+    )  # fmt: skip
+    if args.json:
+        doc = report.to_dict()
+        doc["problem"] = problem.name
+        json.dump(doc, sys.stdout, default=float)
+        sys.stdout.write("\n")
+    else:
+        print(report.summary())
+        print(f"problem: {problem.name}")
+    return report.exit_code
 
 
 def _cmd_family(args: argparse.Namespace) -> int:

@@ -8,10 +8,12 @@ those numbers by a second route that shares nothing with the stored realisation:
 1. the source is realised in mpmath (``tf``/``zpk``: controllable companion form of the
    polynomials, expanded from the roots for ``zpk``; ``modes``: one 2×2 block per mode;
    ``ss``: as given; ``loop``: the feedback interconnection G/(1 + CG), and G_d/(1 + CG)
-   with a d-path) — every entry from the user's doubles, no balancing, no reduction;
-2. the hold-and-delay sampling of :mod:`afcsynth.discrete.sampling` is redone on it with
-   mpmath's matrix exponential of the augmented matrix [[A, B], [0, 0]] (Van Loan 1978)
-   at T_s and at T_s − τ′ (τ = mT_s + τ′ split exactly), and
+   with a d-path) — every entry from the user's doubles, no reduction;
+2. balanced by an exact power-of-two diagonal similarity (a smaller norm for the
+   exponential, the same system), the hold-and-delay sampling of
+   :mod:`afcsynth.discrete.sampling` is redone on it with mpmath's matrix exponential of
+   the augmented matrix [[A, B], [0, 0]] (Van Loan 1978) at T_s and at T_s − τ′
+   (τ = mT_s + τ′ split exactly), and
 
        P̄1(z) = C(zI − Φ)⁻¹(Γ₀z⁻ᵐ + Γ₁z⁻ᵐ⁻¹) + Dz^{−m−[τ′>0]}
 
@@ -211,6 +213,29 @@ def _realise(mp: Any, src: PlantSource) -> _Ss:
     return _cascade(mp, _realise(mp, PlantSource.from_dict(d["G_d"])), sens)
 
 
+def _balanced(mp: Any, ss: _Ss) -> _Ss:
+    """An exact power-of-two diagonal similarity D⁻¹AD, D⁻¹B, CD (LAPACK's gebal scaling of
+    a double copy): the same system, with a smaller ‖A‖ for mpmath's scaling and squaring."""
+    import scipy.linalg
+
+    a, b, c, d = ss
+    n = a.rows
+    if n == 0:
+        return ss
+    approx = np.array([[float(a[i, j]) for j in range(n)] for i in range(n)])
+    if not np.all(np.isfinite(approx)):
+        return ss
+    _, (scale, _) = scipy.linalg.matrix_balance(approx, permute=False, separate=True)
+    exps = [int(np.round(np.log2(x))) for x in scale]
+    a2, b2, c2 = mp.matrix(n, n), mp.matrix(n, 1), mp.matrix(1, n)
+    for i in range(n):
+        for j in range(n):
+            a2[i, j] = mp.ldexp(a[i, j], exps[j] - exps[i])
+        b2[i, 0] = mp.ldexp(b[i, 0], -exps[i])
+        c2[0, i] = mp.ldexp(c[0, i], exps[i])
+    return a2, b2, c2, d
+
+
 def _gamma(mp: Any, a: Any, b: Any, t: Any) -> tuple[Any, Any]:
     """(e^{At}, ∫₀ᵗ e^{As}ds B) from the augmented exponential."""
     n = a.rows
@@ -236,7 +261,7 @@ def _evaluate(src: PlantSource, ts: float, delay: float, period: float,
     mp = mpmath.mp
     split = split_delay(ts, delay)
     with mpmath.workdps(dps):
-        a, b, c, d = _realise(mp, src)
+        a, b, c, d = _balanced(mp, _realise(mp, src))
         n = a.rows
         t = mp.mpf(ts)
         frac = mp.mpf(split.fraction.numerator) / mp.mpf(split.fraction.denominator)
