@@ -365,19 +365,15 @@ def verify_sampled(
     tail = np.empty(len(members))
     sizes = np.array([lp[0].shape[0] for lp in loops])
     groups = [np.flatnonzero(sizes == n) for n in np.unique(sizes)]
-    bar = _bar(progress, len(members))
     for idx in groups:
         stack = [np.stack([loops[int(i)][q] for i in idx]) for q in range(4)]
         rho[idx] = np.max(np.abs(np.linalg.eigvals(stack[0])), axis=1)
         head[idx], tail[idx] = _rms_windows(
             stack[0], stack[1], stack[2], stack[3], z, amp, steps, window
         )
-        if bar is not None:
-            bar.update(len(idx))
-    if bar is not None:
-        bar.close()
     verdicts = classify(np.log(rho), head, tail)
     rows = []
+    bar = _bar(progress, len(members))  # the small-gain norms are the per-member cost
     for i, (name, kind, delta, size) in enumerate(members):
         v = verdicts[i]
         if v is Verdict.CONVERGED and tail[i] > (1.0 + BASELINE_TOLERANCE) * base:
@@ -387,6 +383,10 @@ def verify_sampled(
             name, kind, delta, float(size), float(rho[i]), sg, float(head[i]), float(tail[i]),
             base, v, _reason(v, float(rho[i]), float(head[i]), float(tail[i]), base, sg),
         ))  # fmt: skip
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
     cert = getattr(design, "certificate", None)
     certified = None if cert is None else bool(design.certified)
     return SampledRobustnessReport(
