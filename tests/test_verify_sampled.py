@@ -151,3 +151,38 @@ def test_cli_verify_runs_a_sampled_spec(hdd: Any, tmp_path: Any, capsys: Any) ->
     assert "11 members (0 random" in out and code in (0, 1)
     assert cli_main(["verify", "hdd_sampled", "--design", str(path), "--figures", "x"]) == 2
     assert "--figures is not available for sampled designs" in capsys.readouterr().err
+
+
+def test_current_form_with_feedthrough_matches_a_stepped_recursion() -> None:
+    # τ = 0 and a Δ with feedthrough: e[k] depends on u[k] (u = Hx + Je, J ≠ 0), solved per step
+    from afcsynth.discrete import dplace
+
+    problem = afc.load_spec("hdd_sampled")
+    model = discretize(problem.stable_plant, problem.basis, sample_time=37.9e-6, delay=0.0,
+                       form="current")  # fmt: skip
+    design = dplace(model)
+    delta = Siso(np.array([[-3000.0]]), np.array([3000.0]), np.array([20.0]), 5.0)
+    rep = verify_sampled(design, problem=problem, samples=0, extra=[delta.to_ss()], t_final=0.02)
+    m = rep.members[-1]
+    pl = problem.stable_plant
+    real = Siso(pl.A, pl.B[:, 0], pl.C[0], float(pl.D)).plus(delta)
+    sp = sample_plant(real.to_plant(), sample_time=37.9e-6)
+    phi, gam, h, j = controller_state_space(design)
+    dd, jj = float(sp.D[0, 0]), float(j[0, 0])
+    assert dd == 5.0 and jj != 0.0
+    sig = problem.disturbance
+    w = np.array([2 * math.pi * k / sig.period for k in sig.harmonics])
+    p2 = frequency_response((pl.A, pl.G, pl.C, pl.J), w)
+    k = np.arange(rep.steps)
+    r = sum(((p2[i] * sig.cos[i]) * np.exp(1j * w[i] * k * 37.9e-6)).real for i in range(len(w)))
+    xp, xc = np.zeros((sp.Phi.shape[0], 1)), np.zeros((phi.shape[0], 1))
+    e = np.zeros(rep.steps)
+    for i in range(rep.steps):
+        # e = Cw + D(Hx + Je) + r, solved for e
+        e[i] = ((sp.C @ xp)[0, 0] + dd * (h @ xc)[0, 0] + r[i]) / (1.0 - dd * jj)
+        u = (h @ xc)[0, 0] + jj * e[i]
+        xc = phi @ xc + gam * e[i]
+        xp = sp.Phi @ xp + sp.Gamma * u
+    win = rep.window
+    assert m.rms_head == pytest.approx(np.sqrt(np.mean(e[:win] ** 2)), rel=1e-6)
+    assert m.rms_tail == pytest.approx(np.sqrt(np.mean(e[-win:] ** 2)), rel=1e-5)
