@@ -308,7 +308,7 @@ def sampled_source_response(
     >>> src = PlantSource("tf", {"num": [1.0], "den": [1.0, 1.0]})  # 1/(s + 1)
     >>> r = sampled_source_response(src, sample_time=0.1, delay=0.0, period=1e300,
     ...                             orders=[0])
-    >>> round(r.values[0].real, 12), bool(r.error[0] < 1e-15)
+    >>> round(float(r.values[0].real), 12), bool(r.error[0] < 1e-15)
     (1.0, True)
     """
     key = json.dumps(source.to_dict(), sort_keys=True)
