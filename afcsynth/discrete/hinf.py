@@ -48,9 +48,15 @@ from afcsynth.synthesis._clarabel import solve as clarabel_solve
 from afcsynth.synthesis._common import COND_LIMIT, DEFAULT_BACKOFF, P_BOUND, STRICTNESS
 from afcsynth.synthesis.result import Diagnostics, Status
 
-__all__ = ["dhinf", "discrete_infimum"]
+__all__ = ["DHINF_METHODS", "SDP_MAX_STATES", "dhinf", "discrete_infimum"]
 
 _MAX_RECOVERIES = 3
+
+#: ``dhinf(method="auto")`` solves the SDP up to this many harmonic states and the Riccati
+#: equations above (docs/synthesis.md "Discrete time": the measured crossover).
+SDP_MAX_STATES = 12
+
+DHINF_METHODS = ("auto", "riccati", "sdp")
 
 
 def _scaling(model: DiscreteModel) -> tuple[NDArray[np.float64], float]:
@@ -142,6 +148,72 @@ def _infeasible(target: float, floor: float, why: str) -> InfeasibleBoundError:
     )
 
 
+def _riccati_route(
+    model: DiscreteModel, goal: float | None, radius: float | None, bo: float, rate_tol: float
+) -> tuple[Any, float, float, float, int, list[str], Any]:
+    """(certificate, claim γ, ρ, γ*(ρ), DAREs, notes, report) by :mod:`.riccati`, no SDP."""
+    from afcsynth.discrete import riccati as ric
+
+    floor = model.interpolation_bound
+    dares = 0
+
+    def feasible(level: float, rho: float) -> bool:
+        nonlocal dares
+        dares += 1
+        return ric.riccati_feasible(model, level, radius=rho)
+
+    if radius is not None:
+        rho = _radius(radius)
+        gamma_inf = ric.riccati_infimum(model, radius=rho)
+        dares += 30
+        if goal is not None and not gamma_inf * (1.0 + bo) < goal:
+            raise _infeasible(goal, floor, f"at ρ = {rho:g} the infimum is {gamma_inf:.6g}.")
+        claim = goal if goal is not None else gamma_inf * (1.0 + bo)
+        level = math.sqrt(gamma_inf * claim)
+    else:
+        assert goal is not None
+        ok = goal / (1.0 + bo)
+        if not feasible(ok, 1.0):
+            raise _infeasible(goal, floor, "even at ρ = 1 no gain meets it (Riccati test).")
+        lo, hi = 0.0, model.basis.fundamental * model.sample_time  # rates −ln ρ
+        while hi < 20.0 and feasible(ok, math.exp(-hi)):
+            lo, hi = hi, 2.0 * hi
+        while hi - lo > rate_tol * hi:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if feasible(ok, math.exp(-mid)) else (lo, mid)
+        rho, claim, level = math.exp(-lo), goal, ok
+        gamma_inf = ric.riccati_infimum(model, radius=rho, rtol=1e-4)
+        dares += 14
+    gain = ric.riccati_gain(model, level, radius=rho)
+    if gain is None:
+        raise SynthesisError(f"the discrete H∞ Riccati equation has no solution at γ = "
+                             f"{level:.8g}, ρ = {rho:.8g}", Status.SOLVER_ERROR.value)  # fmt: skip
+    notes: list[str] = []
+    for attempt in range(_MAX_RECOVERIES + 1):
+        p_mat = ric.brl_matrix(model, gain, claim, rho)
+        cert = None
+        if p_mat is not None:
+            cert = DiscreteCertificate.for_model(model, gain, P=p_mat, gamma=claim, radius=rho)
+            report = verify_discrete_certificate(cert)
+            if report.success:
+                return cert, claim, rho, gamma_inf, dares, notes, report
+            why = report.first_failure
+        else:
+            why = "no analysis Riccati solution"
+        if attempt == _MAX_RECOVERIES:
+            break
+        if goal is None:
+            claim *= 1.0 + bo
+            notes.append(f"bound backed off to {claim:.8g} ({why})")
+        else:
+            rho = min(1.0, rho**0.9)
+            notes.append(f"radius raised to {rho:.8g} ({why})")
+    raise SynthesisError(
+        f"the discrete Riccati gain does not pass the certificate check after "
+        f"{'; '.join(notes)}", Status.UNCERTIFIED.value,
+    )  # fmt: skip
+
+
 def dhinf(
     model: DiscreteModel,
     *,
@@ -149,6 +221,7 @@ def dhinf(
     radius: float | None = None,
     backoff: float = DEFAULT_BACKOFF,
     rate_tol: float = 1e-2,
+    method: str = "auto",
 ) -> DiscreteGainDesign:
     """Discrete H∞ design of L: ‖K_L‖∞ < 1/β on the unit circle with spectral radius < ρ.
 
@@ -168,6 +241,11 @@ def dhinf(
         Relative gap between the design bound and the infimum.
     rate_tol : float
         Relative tolerance of the bisection on −ln ρ.
+    method : {"auto", "riccati", "sdp"}
+        ``"sdp"``: the BRL SDP (cvxpy + Clarabel); ``"riccati"``: the H∞ Riccati
+        equations of :mod:`afcsynth.discrete.riccati` (no SDP; the certificate's P from
+        the analysis DARE of the found gain); ``"auto"``: the SDP up to
+        :data:`SDP_MAX_STATES` states, Riccati above.
 
     Returns
     -------
@@ -183,12 +261,34 @@ def dhinf(
     """
     if beta is None and radius is None:
         raise RangeError("dhinf needs beta and/or radius.")
+    if method not in DHINF_METHODS:
+        raise RangeError(f"method must be one of {DHINF_METHODS}, got {method!r}.")
     bo = positive("backoff", backoff)
     floor = model.interpolation_bound
     target = None if beta is None else 1.0 / positive("beta", beta)
     if target is not None and target <= floor:
         raise _infeasible(target, floor, "1/β is at or below the interpolation bound.")
     started, solves = time.perf_counter(), 0
+    if method == "riccati" or (method == "auto" and model.size > SDP_MAX_STATES):
+        goal0 = None if target is None else target / (1.0 + bo)
+        cert, claim, rho, gamma_inf, dares, ric_notes, _ = _riccati_route(
+            model, goal0, radius, bo, rate_tol
+        )
+        diag = Diagnostics(
+            status=Status.OPTIMAL,
+            solver="discrete H-infinity Riccati equations (scipy solve_discrete_are)",
+            solve_time=time.perf_counter() - started,
+            strictness=0.0,
+            message=(
+                f"discrete H-infinity Riccati: infimum gamma* = {gamma_inf:.8g}, design "
+                f"bound {claim:.8g}, radius {rho:.8g}, ~{dares} DARE(s)"
+                + "".join(f"; {n}" for n in ric_notes)
+            ),
+            extra={"gamma_inf": gamma_inf, "gamma": claim, "radius": rho, "dares": dares,
+                   "interpolation_bound": floor, "recoveries": ric_notes, "route": "riccati"},
+        )  # fmt: skip
+        params = {"beta": beta, "radius": radius, "backoff": bo, "method": "riccati"}
+        return DiscreteGainDesign(model, cert.L, "hinf", params, diag, cert)
 
     def run(rho: float, gamma_fixed: float | None = None) -> tuple[Any, ...]:
         nonlocal solves
@@ -260,7 +360,7 @@ def dhinf(
             + "".join(f"; {n}" for n in notes)
         ),
         extra={"gamma_inf": gamma_inf, "gamma": design_gamma, "radius": rho, "solves": solves,
-               "interpolation_bound": floor, "recoveries": notes},
+               "interpolation_bound": floor, "recoveries": notes, "route": "sdp"},
     )  # fmt: skip
     params = {"beta": beta, "radius": radius, "backoff": bo}
     return DiscreteGainDesign(model, cert.L, "hinf", params, diag, cert)

@@ -1,0 +1,124 @@
+"""Discrete H∞ by Riccati equations (issue 17 item 3, no SDP): infimum, gain, certificate.
+
+Checked against the SDP of :mod:`afcsynth.discrete.hinf` (a second method), the
+interpolation bound (a closed form), hinf_norm_discrete (checked against AB13DD in
+test_discrete.py) and the independent certificate check; the plant ×10⁹ must scale γ by
+exactly 10⁻⁹ (to rounding).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import afcsynth as afc
+from afcsynth.discrete import (
+    DiscreteGainDesign,
+    dhinf,
+    discrete_infimum,
+    discretize,
+    verify_discrete_file,
+)
+from afcsynth.discrete import riccati as ric
+from afcsynth.harmonics import HarmonicBasis
+from afcsynth.norms_discrete import hinf_norm_discrete
+
+HDD = Path(__file__).resolve().parents[1] / "afcsynth" / "examples" / "hdd_sampled.toml"
+TS, TAU = 37.9e-6, 10e-6
+
+
+def _hdd(n_harmonics: int, gain: float = 1.0) -> afc.discrete.DiscreteModel:
+    p = afc.load_spec(HDD).stable_plant
+    p = p.plant if isinstance(p, afc.StabilizedPlant) else p
+    if gain != 1.0:
+        p = afc.Plant(p.A, p.B, p.C * gain, D=p.D * gain)
+    basis = HarmonicBasis(1 / 120.0, tuple(range(1, n_harmonics + 1)), False)
+    return discretize(p, basis, sample_time=TS, delay=TAU)
+
+
+@pytest.fixture(scope="module")
+def hdd3() -> afc.discrete.DiscreteModel:
+    return _hdd(3)
+
+
+def _shifted_norm(model: afc.discrete.DiscreteModel, gain: np.ndarray, rho: float) -> float:
+    a_l = (model.A_z - gain @ model.C_z) / rho
+    return hinf_norm_discrete((a_l, gain / rho, model.F_out, np.zeros((1, 1))))[0]
+
+
+@pytest.mark.parametrize("rho", [0.999, 0.99, 0.97])
+def test_riccati_infimum_equals_the_sdp_infimum(hdd3, rho) -> None:  # type: ignore[no-untyped-def]
+    g_ric = ric.riccati_infimum(hdd3, radius=rho)
+    g_sdp = discrete_infimum(hdd3, rho)
+    assert g_ric == pytest.approx(g_sdp, rel=1e-6)
+    # the infimum is a real boundary: a gain a hair above, none a hair below
+    gain = ric.riccati_gain(hdd3, g_ric * (1 + 1e-6), radius=rho)
+    assert gain is not None and _shifted_norm(hdd3, gain, rho) < g_ric * (1 + 1e-6)
+    assert not ric.riccati_feasible(hdd3, g_ric * (1 - 1e-6), radius=rho)
+
+
+def test_at_radius_one_the_infimum_is_the_interpolation_bound(hdd3) -> None:  # type: ignore[no-untyped-def]
+    g = ric.riccati_infimum(hdd3, radius=1.0)
+    assert g == pytest.approx(hdd3.interpolation_bound, rel=2e-8)
+    gain = ric.riccati_gain(hdd3, 2 * g)
+    assert gain is not None
+    # K_L(e^{jθ_k})P̄1(e^{jθ_k}) = 1, so the norm cannot beat the floor; it sits on it
+    assert hinf_norm_discrete(hdd3.K_L(gain))[0] == pytest.approx(g, rel=1e-8)
+
+
+def test_riccati_dhinf_matches_the_sdp_design_at_n3(hdd3) -> None:  # type: ignore[no-untyped-def]
+    sdp = dhinf(hdd3, radius=0.99, method="sdp")
+    ricd = dhinf(hdd3, radius=0.99, method="riccati")
+    assert sdp.certified and ricd.certified
+    g_sdp, g_ric = sdp.diagnostics.extra["gamma"], ricd.diagnostics.extra["gamma"]
+    assert g_ric == pytest.approx(g_sdp, rel=1e-6)
+    rep = ricd.certificate_report
+    assert rep is not None and rep.success and rep.bound == g_ric and rep.decay == 0.99
+    assert hinf_norm_discrete(ricd.K_L)[0] < g_ric and ricd.spectral_radius < 0.99
+    # with a bound and no radius: the Riccati test decides the radius, and is certified
+    fast = dhinf(hdd3, beta=40.0, method="riccati")
+    assert (
+        fast.certified and hinf_norm_discrete(fast.K_L)[0] < fast.certificate_report.bound < 1 / 40
+    )  # type: ignore[union-attr]
+
+
+def test_gamma_scales_exactly_as_one_over_the_plant_gain() -> None:
+    # the disk drive has a 1e-3-damped mode (5 kHz); the copy is ×1e9 in gain
+    base, big = _hdd(3), _hdd(3, gain=1e9)
+    g1 = ric.riccati_infimum(base, radius=0.99)
+    g2 = ric.riccati_infimum(big, radius=0.99)
+    assert g2 * 1e9 == pytest.approx(g1, rel=1e-9)
+    d = dhinf(big, radius=0.99, method="riccati")
+    assert d.certified and d.certificate_report.bound * 1e9 == pytest.approx(g1 * 1.01, rel=1e-8)  # type: ignore[union-attr]
+
+
+def test_auto_takes_the_riccati_route_above_the_crossover_and_the_file_rechecks() -> None:
+    from afcsynth.discrete.hinf import SDP_MAX_STATES
+
+    model = _hdd(SDP_MAX_STATES // 2 + 1)
+    d = dhinf(model, radius=0.995)
+    assert d.diagnostics.extra["route"] == "riccati" and d.certified
+    assert verify_discrete_file(d.to_json()).success
+    back = DiscreteGainDesign.from_json(d.to_json())
+    assert np.array_equal(back.L, d.L)
+    assert _shifted_norm(model, d.L, 0.995) < d.diagnostics.extra["gamma"]
+
+
+def test_unknown_method_is_refused(hdd3) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(afc.errors.RangeError, match="method"):
+        dhinf(hdd3, radius=0.99, method="lmi")
+
+
+@pytest.mark.slow
+def test_forty_harmonic_disk_drive_is_certified_without_an_sdp() -> None:
+    model = _hdd(40)
+    assert model.size == 80 and 40 * 120 < 0.5 / TS
+    d = dhinf(model, beta=10.0)
+    rep = d.certificate_report
+    assert d.certified and rep is not None and rep.success and rep.bound < 0.1
+    assert hinf_norm_discrete(d.K_L)[0] < rep.bound
+    assert model.interpolation_bound < d.diagnostics.extra["gamma_inf"] < rep.bound
+    assert math.isfinite(d.diagnostics.extra["radius"]) and d.spectral_radius < rep.decay
