@@ -122,3 +122,46 @@ def test_forty_harmonic_disk_drive_is_certified_without_an_sdp() -> None:
     assert hinf_norm_discrete(d.K_L)[0] < rep.bound
     assert model.interpolation_bound < d.diagnostics.extra["gamma_inf"] < rep.bound
     assert math.isfinite(d.diagnostics.extra["radius"]) and d.spectral_radius < rep.decay
+
+
+def test_disk_region_is_met_and_its_circle_bound_holds(hdd3) -> None:  # type: ignore[no-untyped-def]
+    c, r = 0.5, 0.49
+    d = dhinf(hdd3, disk=(c, r))
+    rep = d.certificate_report
+    assert d.certified and rep is not None and rep.decay == pytest.approx(c + r)
+    poles = np.linalg.eigvals(hdd3.A_z - d.L @ hdd3.C_z)
+    assert np.max(np.abs(poles - c)) < r and d.diagnostics.extra["disk_margin"] > 0
+    gamma = d.diagnostics.extra["gamma"]
+    assert gamma == pytest.approx(1.01 * ric.riccati_infimum(hdd3, radius=r, center=c), rel=1e-9)
+    # the bound on the circle |z − c| = r by dense evaluation (a second method), and the
+    # unit circle below it (maximum modulus)
+    z = c + r * np.exp(1j * np.linspace(0.0, np.pi, 20001))
+    a_l, b, f = hdd3.A_z - d.L @ hdd3.C_z, d.L, hdd3.F_out
+    vals = [abs((f @ np.linalg.solve(zz * np.eye(hdd3.size) - a_l, b))[0, 0]) for zz in z]
+    assert max(vals) < gamma and hinf_norm_discrete(d.K_L)[0] < max(vals)
+
+
+def test_gain_bound_is_enforced_with_beta_and_refused_at_a_fixed_radius(hdd3) -> None:  # type: ignore[no-untyped-def]
+    free = dhinf(hdd3, beta=40.0, method="riccati")
+    cap = 0.5 * float(np.linalg.norm(free.L))
+    capped = dhinf(hdd3, beta=40.0, gain_bound=cap)
+    assert capped.certified and np.linalg.norm(capped.L) <= cap
+    assert capped.diagnostics.extra["radius"] > free.diagnostics.extra["radius"]  # slower
+    with pytest.raises(afc.errors.InfeasibleBoundError, match="gain_bound"):
+        dhinf(hdd3, radius=0.95, gain_bound=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"radius": 0.99, "damping": 0.5}, afc.errors.UnsupportedSystemError, "not convex"),
+        ({"radius": 0.99, "pole_radius": 10.0}, afc.errors.UnsupportedSystemError, "not a disk"),
+        ({"radius": 0.99, "bogus": 1}, TypeError, "bogus"),
+        ({"disk": (0.6, 0.5)}, afc.errors.RangeError, "unit disk"),
+        ({"disk": (0.5, 0.4), "radius": 0.9}, afc.errors.RangeError, "not both"),
+        ({"disk": (0.5, 0.4), "method": "sdp"}, afc.errors.RangeError, "Riccati route"),
+    ],
+)
+def test_regions_that_do_not_carry_over_are_refused(hdd3, kwargs, error, match) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(error, match=match):
+        dhinf(hdd3, **kwargs)

@@ -43,7 +43,12 @@ from afcsynth._checks import positive
 from afcsynth.discrete.certificate import DiscreteCertificate, verify_discrete_certificate
 from afcsynth.discrete.model import DiscreteModel
 from afcsynth.discrete.result import DiscreteGainDesign
-from afcsynth.errors import InfeasibleBoundError, RangeError, SynthesisError
+from afcsynth.errors import (
+    InfeasibleBoundError,
+    RangeError,
+    SynthesisError,
+    UnsupportedSystemError,
+)
 from afcsynth.synthesis._clarabel import solve as clarabel_solve
 from afcsynth.synthesis._common import COND_LIMIT, DEFAULT_BACKOFF, P_BOUND, STRICTNESS
 from afcsynth.synthesis.result import Diagnostics, Status
@@ -149,22 +154,31 @@ def _infeasible(target: float, floor: float, why: str) -> InfeasibleBoundError:
 
 
 def _riccati_route(
-    model: DiscreteModel, goal: float | None, radius: float | None, bo: float, rate_tol: float
-) -> tuple[Any, float, float, float, int, list[str], Any]:
-    """(certificate, claim γ, ρ, γ*(ρ), DAREs, notes, report) by :mod:`.riccati`, no SDP."""
+    model: DiscreteModel, goal: float | None, radius: float | None, bo: float, rate_tol: float,
+    center: float, gain_bound: float | None,
+) -> tuple[Any, float, float, float, int, list[str]]:  # fmt: skip
+    """(certificate, claim γ, ρ, γ*, DAREs, notes) by :mod:`.riccati`, no SDP.
+
+    With ``center`` c ≠ 0 the design is for the disk |z − c| < r (r = ``radius``) and the
+    certificate is at the enclosing radius |c| + r (maximum modulus: the bound on the
+    circle |z − c| = r holds on |z| = |c| + r and on the unit circle).
+    """
     from afcsynth.discrete import riccati as ric
 
     floor = model.interpolation_bound
     dares = 0
 
-    def feasible(level: float, rho: float) -> bool:
+    def design(level: float, rho: float) -> NDArray[np.float64] | None:
         nonlocal dares
         dares += 1
-        return ric.riccati_feasible(model, level, radius=rho)
+        gain = ric.riccati_gain(model, level, radius=rho, center=center)
+        if gain is not None and gain_bound is not None and np.linalg.norm(gain) > gain_bound:
+            return None
+        return gain
 
     if radius is not None:
         rho = _radius(radius)
-        gamma_inf = ric.riccati_infimum(model, radius=rho)
+        gamma_inf = ric.riccati_infimum(model, radius=rho, center=center)
         dares += 30
         if goal is not None and not gamma_inf * (1.0 + bo) < goal:
             raise _infeasible(goal, floor, f"at ρ = {rho:g} the infimum is {gamma_inf:.6g}.")
@@ -173,45 +187,74 @@ def _riccati_route(
     else:
         assert goal is not None
         ok = goal / (1.0 + bo)
-        if not feasible(ok, 1.0):
-            raise _infeasible(goal, floor, "even at ρ = 1 no gain meets it (Riccati test).")
+        if design(ok, 1.0) is None:
+            why = "even at ρ = 1 no gain meets it" + ("" if gain_bound is None else
+                                                       f" with ‖L‖ ≤ {gain_bound:g}")  # fmt: skip
+            raise _infeasible(goal, floor, why + " (Riccati test).")
         lo, hi = 0.0, model.basis.fundamental * model.sample_time  # rates −ln ρ
-        while hi < 20.0 and feasible(ok, math.exp(-hi)):
+        while hi < 20.0 and design(ok, math.exp(-hi)) is not None:
             lo, hi = hi, 2.0 * hi
         while hi - lo > rate_tol * hi:
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if feasible(ok, math.exp(-mid)) else (lo, mid)
+            lo, hi = (mid, hi) if design(ok, math.exp(-mid)) is not None else (lo, mid)
         rho, claim, level = math.exp(-lo), goal, ok
         gamma_inf = ric.riccati_infimum(model, radius=rho, rtol=1e-4)
         dares += 14
-    gain = ric.riccati_gain(model, level, radius=rho)
+    gain = ric.riccati_gain(model, level, radius=rho, center=center)
     if gain is None:
         raise SynthesisError(f"the discrete H∞ Riccati equation has no solution at γ = "
                              f"{level:.8g}, ρ = {rho:.8g}", Status.SOLVER_ERROR.value)  # fmt: skip
+    if gain_bound is not None and not np.linalg.norm(gain) <= gain_bound:
+        raise InfeasibleBoundError(
+            f"‖L‖ = {np.linalg.norm(gain):.6g} exceeds gain_bound = {gain_bound:g} at the "
+            "given radius (the Riccati route checks, it cannot enforce it there): give a "
+            "larger radius, or beta without radius so the radius is chosen to meet it.",
+            requested=gain_bound, floor=float(np.linalg.norm(gain)),
+        )  # fmt: skip
+    outer = min(1.0, abs(center) + rho)
     notes: list[str] = []
     for attempt in range(_MAX_RECOVERIES + 1):
-        p_mat = ric.brl_matrix(model, gain, claim, rho)
-        cert = None
+        p_mat = ric.brl_matrix(model, gain, claim, outer)
+        why = "no analysis Riccati solution"
         if p_mat is not None:
-            cert = DiscreteCertificate.for_model(model, gain, P=p_mat, gamma=claim, radius=rho)
+            cert = DiscreteCertificate.for_model(model, gain, P=p_mat, gamma=claim, radius=outer)
             report = verify_discrete_certificate(cert)
             if report.success:
-                return cert, claim, rho, gamma_inf, dares, notes, report
-            why = report.first_failure
-        else:
-            why = "no analysis Riccati solution"
+                return cert, claim, rho, gamma_inf, dares, notes
+            why = str(report.first_failure)
         if attempt == _MAX_RECOVERIES:
             break
         if goal is None:
             claim *= 1.0 + bo
             notes.append(f"bound backed off to {claim:.8g} ({why})")
         else:
-            rho = min(1.0, rho**0.9)
-            notes.append(f"radius raised to {rho:.8g} ({why})")
+            outer = min(1.0, outer**0.9)
+            notes.append(f"certified radius raised to {outer:.8g} ({why})")
     raise SynthesisError(
         f"the discrete Riccati gain does not pass the certificate check after "
         f"{'; '.join(notes)}", Status.UNCERTIFIED.value,
     )  # fmt: skip
+
+
+_UNSUPPORTED = {
+    "damping": "the image of a damping sector under z = e^(sT_s) is a logarithmic spiral "
+    "region, not convex and not an LMI region: give disk=(c, r) instead",
+    "pole_radius": "|s| < R maps to |ln z| < RT_s, not a disk: give disk=(c, r) instead",
+    "noise_gain": "the discrete noise-gain LMI is not implemented",
+}
+
+
+def _disk(disk: Any, radius: float | None) -> tuple[float, float]:
+    if radius is not None:
+        raise RangeError("give radius or disk=(c, r), not both: the disk sets the pole region.")
+    try:
+        c, r = (float(v) for v in disk)
+    except (TypeError, ValueError):
+        raise RangeError(f"disk must be a pair (c, r) of real numbers, got {disk!r}.") from None
+    if not (r > 0 and math.isfinite(c) and abs(c) + r <= 1.0):
+        raise RangeError(f"disk |z − {c:g}| < {r:g} must lie in the unit disk (|c| + r ≤ 1, "
+                         "r > 0).")  # fmt: skip
+    return c, r
 
 
 def dhinf(
@@ -222,6 +265,9 @@ def dhinf(
     backoff: float = DEFAULT_BACKOFF,
     rate_tol: float = 1e-2,
     method: str = "auto",
+    disk: tuple[float, float] | None = None,
+    gain_bound: float | None = None,
+    **unsupported: Any,
 ) -> DiscreteGainDesign:
     """Discrete H∞ design of L: ‖K_L‖∞ < 1/β on the unit circle with spectral radius < ρ.
 
@@ -245,7 +291,20 @@ def dhinf(
         ``"sdp"``: the BRL SDP (cvxpy + Clarabel); ``"riccati"``: the H∞ Riccati
         equations of :mod:`afcsynth.discrete.riccati` (no SDP; the certificate's P from
         the analysis DARE of the found gain); ``"auto"``: the SDP up to
-        :data:`SDP_MAX_STATES` states, Riccati above.
+        :data:`SDP_MAX_STATES` states, Riccati above (and whenever ``disk`` or
+        ``gain_bound`` is given).
+    disk : tuple of float, optional
+        (c, r): every pole of A_z − LC_z in |z − c| < r (real c, |c| + r ≤ 1), in place of
+        ``radius``; Riccati route only. The bound ‖K_L‖∞ < γ is designed on the circle
+        |z − c| = r; the certificate proves it on the unit circle with spectral radius
+        below |c| + r, and the disk itself is checked in floating point
+        (``diagnostics.extra["disk_margin"]`` = r − max|λ − c|).
+    gain_bound : float, optional
+        ‖L‖₂ ≤ this. With ``beta`` and no ``radius``/``disk`` it is enforced (the fastest
+        radius whose Riccati gain meets it); with a radius it is checked and refused.
+    **unsupported
+        ``damping``, ``pole_radius``, ``noise_gain``: refused with the reason (they do not
+        carry over to the z-plane as LMI regions); any other keyword is refused.
 
     Returns
     -------
@@ -259,21 +318,35 @@ def dhinf(
     SynthesisError
         If the solver fails or the certificate cannot be made to pass.
     """
-    if beta is None and radius is None:
-        raise RangeError("dhinf needs beta and/or radius.")
+    if beta is None and radius is None and disk is None:
+        raise RangeError("dhinf needs beta and/or radius (or disk).")
     if method not in DHINF_METHODS:
         raise RangeError(f"method must be one of {DHINF_METHODS}, got {method!r}.")
+    for key in unsupported:
+        if key in _UNSUPPORTED:
+            raise UnsupportedSystemError(f"dhinf: {key} has no discrete version: "
+                                         f"{_UNSUPPORTED[key]}.")  # fmt: skip
+        raise TypeError(f"dhinf() got an unexpected keyword argument {key!r}")
+    center = 0.0
+    if disk is not None:
+        center, radius = _disk(disk, radius)
+    bound = None if gain_bound is None else positive("gain_bound", gain_bound)
+    constrained = disk is not None or bound is not None
+    if constrained and method == "sdp":
+        raise RangeError("disk and gain_bound are implemented on the Riccati route only: "
+                         "use method='riccati' or 'auto'.")  # fmt: skip
     bo = positive("backoff", backoff)
     floor = model.interpolation_bound
     target = None if beta is None else 1.0 / positive("beta", beta)
     if target is not None and target <= floor:
         raise _infeasible(target, floor, "1/β is at or below the interpolation bound.")
     started, solves = time.perf_counter(), 0
-    if method == "riccati" or (method == "auto" and model.size > SDP_MAX_STATES):
+    if method == "riccati" or constrained or (method == "auto" and model.size > SDP_MAX_STATES):
         goal0 = None if target is None else target / (1.0 + bo)
-        cert, claim, rho, gamma_inf, dares, ric_notes, _ = _riccati_route(
-            model, goal0, radius, bo, rate_tol
+        cert, claim, rho, gamma_inf, dares, ric_notes = _riccati_route(
+            model, goal0, radius, bo, rate_tol, center, bound
         )
+        poles = np.linalg.eigvals(model.A_z - cert.L @ model.C_z)
         diag = Diagnostics(
             status=Status.OPTIMAL,
             solver="discrete H-infinity Riccati equations (scipy solve_discrete_are)",
@@ -285,9 +358,14 @@ def dhinf(
                 + "".join(f"; {n}" for n in ric_notes)
             ),
             extra={"gamma_inf": gamma_inf, "gamma": claim, "radius": rho, "dares": dares,
-                   "interpolation_bound": floor, "recoveries": ric_notes, "route": "riccati"},
+                   "interpolation_bound": floor, "recoveries": ric_notes, "route": "riccati",
+                   "disk": None if disk is None else [center, rho],
+                   "disk_margin": rho - float(np.max(np.abs(poles - center))),
+                   "gain_norm": float(np.linalg.norm(cert.L)), "gain_bound": bound},
         )  # fmt: skip
-        params = {"beta": beta, "radius": radius, "backoff": bo, "method": "riccati"}
+        params = {"beta": beta, "radius": None if disk is not None else radius,
+                  "backoff": bo, "method": "riccati", "disk": None if disk is None
+                  else [center, rho], "gain_bound": bound}  # fmt: skip
         return DiscreteGainDesign(model, cert.L, "hinf", params, diag, cert)
 
     def run(rho: float, gamma_fixed: float | None = None) -> tuple[Any, ...]:
