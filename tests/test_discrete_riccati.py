@@ -156,7 +156,7 @@ def test_gain_bound_is_enforced_with_beta_and_refused_at_a_fixed_radius(hdd3) ->
     [
         ({"radius": 0.99, "damping": 0.5}, afc.errors.UnsupportedSystemError, "not convex"),
         ({"radius": 0.99, "pole_radius": 10.0}, afc.errors.UnsupportedSystemError, "not a disk"),
-        ({"radius": 0.99, "bogus": 1}, TypeError, "bogus"),
+        ({"radius": 0.99, "noise_gain": 1.0}, afc.errors.UnsupportedSystemError, "noise"),
         ({"disk": (0.6, 0.5)}, afc.errors.RangeError, "unit disk"),
         ({"disk": (0.5, 0.4), "radius": 0.9}, afc.errors.RangeError, "not both"),
         ({"disk": (0.5, 0.4), "method": "sdp"}, afc.errors.RangeError, "Riccati route"),
@@ -165,3 +165,42 @@ def test_gain_bound_is_enforced_with_beta_and_refused_at_a_fixed_radius(hdd3) ->
 def test_regions_that_do_not_carry_over_are_refused(hdd3, kwargs, error, match) -> None:  # type: ignore[no-untyped-def]
     with pytest.raises(error, match=match):
         dhinf(hdd3, **kwargs)
+
+
+# ---------------------------------------------------------------------- weights
+def _dense_weighted(model, gain, weight) -> float:  # type: ignore[no-untyped-def]
+    theta = np.linspace(0.0, np.pi, 40001)
+    k = model.K_L(gain)
+    return float(np.max(np.abs(weight(np.exp(1j * theta)) * k(np.exp(1j * theta)))))
+
+
+def test_weighted_cascade_bound_is_proved_and_tighter_than_the_product(hdd3) -> None:  # type: ignore[no-untyped-def]
+    import control
+
+    from afcsynth.discrete.weighted import prove_weighted
+
+    d = dhinf(hdd3, beta=40.0)
+    # a weight that is large where |K_L| is small: 2 at z = −1, 0.02 at the harmonics
+    w = control.tf([1.0, -0.98], [1.0, 0.0], TS)
+    proof = prove_weighted(hdd3, d.L, w)
+    dense = _dense_weighted(hdd3, d.L, w)
+    assert proof.success and proof.weighted_norm == pytest.approx(dense, rel=1e-6)
+    assert dense < proof.level == pytest.approx(1.01 * proof.weighted_norm)
+    assert proof.level < 0.85 * proof.product_bound and proof.robust  # 0.0262 vs 0.0325
+    assert "||W K_L||inf" in proof.summary() and "discrete time" in proof.summary()
+    # through dhinf: the product bound sets β = ‖W‖∞, the cascade proof is attached
+    dw = dhinf(hdd3, weight=w)
+    rec = dw.diagnostics.extra["weighted"]
+    assert dw.certified and rec["certified"] and rec["level"] < 1.0
+    assert rec["weighted_norm"] == pytest.approx(_dense_weighted(hdd3, dw.L, w), rel=1e-6)
+
+
+def test_continuous_or_mismatched_weights_are_refused(hdd3) -> None:  # type: ignore[no-untyped-def]
+    import control
+
+    with pytest.raises(afc.errors.UnsupportedSystemError, match="continuous-time"):
+        dhinf(hdd3, weight=control.tf([1.0], [1.0, 1.0]))
+    with pytest.raises(afc.errors.UnsupportedSystemError, match="dt"):
+        dhinf(hdd3, weight=control.tf([1.0], [1.0, 0.5], 2 * TS))
+    with pytest.raises(afc.errors.UnsupportedSystemError, match="stable"):
+        dhinf(hdd3, weight=control.tf([1.0], [1.0, -1.5], TS))

@@ -6,7 +6,9 @@ Data flow, in module order::
     sampling     Plant ─ZOH + delay τ─▶ SampledPlant P̄1(z); rotation A_z; Nyquist check
     model        discretize(plant, basis, sample_time=, delay=, form=) ─▶ DiscreteModel
     synthesis    dplace, dkalman, design_discrete(model, method, **options)
-    hinf         dhinf: the discrete bounded real lemma with decay radius ρ (cvxpy)
+    hinf         dhinf: the discrete bounded real lemma with decay radius ρ (cvxpy or Riccati)
+    riccati      riccati_infimum, riccati_gain: discrete H∞ by DAREs (no SDP), certificate P
+    weighted     prove_weighted: ‖W K_L‖∞ on the unit circle for a discrete weight W(z)
     result       DiscreteGainDesign (to_json / from_json)
     certificate  DiscreteCertificate, verify_discrete_certificate (no solver)
     bounds       rigorous matrix exponential and P̄1(e^{jω_kT_s}) enclosures
@@ -43,6 +45,8 @@ from afcsynth.discrete.verify import verify_discrete_file
 
 if TYPE_CHECKING:
     from afcsynth.discrete.hinf import dhinf, discrete_infimum
+    from afcsynth.discrete.riccati import riccati_gain, riccati_infimum
+    from afcsynth.discrete.weighted import WeightedDiscreteProof, prove_weighted
 
 __all__ = [
     "DISCRETE_DESIGN_KIND",
@@ -53,6 +57,7 @@ __all__ = [
     "DiscreteModel",
     "NyquistWarning",
     "SampledPlant",
+    "WeightedDiscreteProof",
     "check_nyquist",
     "controller_matrices",
     "controller_state_space",
@@ -63,13 +68,23 @@ __all__ = [
     "discretize",
     "dkalman",
     "dplace",
+    "prove_weighted",
+    "riccati_gain",
+    "riccati_infimum",
     "sample_plant",
     "split_delay",
     "verify_discrete_certificate",
     "verify_discrete_file",
 ]
 
-_LAZY = {"dhinf": "hinf", "discrete_infimum": "hinf"}
+_LAZY = {
+    "dhinf": "hinf",
+    "discrete_infimum": "hinf",
+    "riccati_gain": "riccati",
+    "riccati_infimum": "riccati",
+    "WeightedDiscreteProof": "weighted",
+    "prove_weighted": "weighted",
+}
 
 
 def __getattr__(name: str) -> Any:

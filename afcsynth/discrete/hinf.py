@@ -267,7 +267,10 @@ def dhinf(
     method: str = "auto",
     disk: tuple[float, float] | None = None,
     gain_bound: float | None = None,
-    **unsupported: Any,
+    weight: Any = None,
+    damping: float | None = None,
+    pole_radius: float | None = None,
+    noise_gain: float | None = None,
 ) -> DiscreteGainDesign:
     """Discrete H∞ design of L: ‖K_L‖∞ < 1/β on the unit circle with spectral radius < ρ.
 
@@ -302,9 +305,15 @@ def dhinf(
     gain_bound : float, optional
         ‖L‖₂ ≤ this. With ``beta`` and no ``radius``/``disk`` it is enforced (the fastest
         radius whose Riccati gain meets it); with a radius it is checked and refused.
-    **unsupported
-        ``damping``, ``pole_radius``, ``noise_gain``: refused with the reason (they do not
-        carry over to the z-plane as LMI regions); any other keyword is refused.
+    weight : control.TransferFunction or control.StateSpace, optional
+        W(z) with dt = T_s bounding |Δ(e^{jωT_s})|: the gain is designed for the product
+        bound (β = ‖W‖∞ unless beta/radius/disk is given) and ‖W K_L‖∞ on the unit
+        circle is then proved on the full cascade (:mod:`afcsynth.discrete.weighted`;
+        ``diagnostics.extra["weighted"]``). A continuous W is refused.
+    damping, pole_radius, noise_gain : float, optional
+        The continuous constraints of :func:`afcsynth.hinf`: refused (not None) with the
+        reason — a damping sector and |s| < R have no convex (LMI-region) image in the
+        z-plane; the discrete noise-gain LMI is not implemented.
 
     Returns
     -------
@@ -318,15 +327,25 @@ def dhinf(
     SynthesisError
         If the solver fails or the certificate cannot be made to pass.
     """
+    if weight is not None:
+        from afcsynth.discrete.weighted import attach_weighted, discrete_weight
+        from afcsynth.norms_discrete import hinf_norm_discrete
+
+        w_inf = hinf_norm_discrete(discrete_weight(weight, model.sample_time))[0]
+        if beta is None and radius is None and disk is None:
+            beta = w_inf
+        design = dhinf(model, beta=beta, radius=radius, backoff=backoff, rate_tol=rate_tol,
+                       method=method, disk=disk, gain_bound=gain_bound)  # fmt: skip
+        return attach_weighted(design, weight, backoff=backoff)
     if beta is None and radius is None and disk is None:
         raise RangeError("dhinf needs beta and/or radius (or disk).")
     if method not in DHINF_METHODS:
         raise RangeError(f"method must be one of {DHINF_METHODS}, got {method!r}.")
-    for key in unsupported:
-        if key in _UNSUPPORTED:
+    given = {"damping": damping, "pole_radius": pole_radius, "noise_gain": noise_gain}
+    for key, value in given.items():
+        if value is not None:
             raise UnsupportedSystemError(f"dhinf: {key} has no discrete version: "
                                          f"{_UNSUPPORTED[key]}.")  # fmt: skip
-        raise TypeError(f"dhinf() got an unexpected keyword argument {key!r}")
     center = 0.0
     if disk is not None:
         center, radius = _disk(disk, radius)
