@@ -204,3 +204,21 @@ def test_continuous_or_mismatched_weights_are_refused(hdd3) -> None:  # type: ig
         dhinf(hdd3, weight=control.tf([1.0], [1.0, 0.5], 2 * TS))
     with pytest.raises(afc.errors.UnsupportedSystemError, match="stable"):
         dhinf(hdd3, weight=control.tf([1.0], [1.0, -1.5], TS))
+
+
+def test_cli_passes_the_gain_bound_and_refuses_the_sector_by_name(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import json
+
+    from afcsynth.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    args = ["design", str(HDD), "--method", "hinf", "--gain-bound", "0.03", "--json"]
+    assert main(args) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["certified"] and np.linalg.norm(doc["L"]) <= 0.03
+    assert main(["design", str(HDD), "--method", "hinf", "--damping", "0.5"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("afcsynth: error:") and "damping" in err and "not convex" in err
+    assert len(err.strip().splitlines()) == 1

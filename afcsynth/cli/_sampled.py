@@ -29,14 +29,22 @@ def _options(problem: Problem, args: argparse.Namespace, method: str, ts: float)
         beta = args.beta if args.beta is not None else problem.uncertainty.beta
         if problem.uncertainty.weight is not None and args.beta is None:
             raise SpecError(
-                "a frequency weight is not supported for sampled designs yet; give --beta",
+                "the spec's weight bounds |Δ(jω)| of the continuous plant, a sampled design "
+                "needs W(z) bounding |Δ(e^(jωT_s))|: give --beta, or "
+                "afcsynth.discrete.dhinf(model, weight=W) with dt = T_s from Python",
                 "uncertainty.weight",
             )
         radius = None if args.decay is None else math.exp(-float(args.decay) * ts)
         if beta is None and radius is None:
             raise SpecError("hinf needs --beta (or uncertainty.beta) and/or --decay", "--beta")
         backoff = {} if args.backoff is None else {"backoff": args.backoff}
-        return {"beta": beta, "radius": radius, **backoff}
+        # regions: the gain bound carries over, the others are refused by dhinf by name
+        regions = {
+            key: getattr(args, key)
+            for key in ("gain_bound", "pole_radius", "damping", "noise_gain")
+            if getattr(args, key, None) is not None
+        }
+        return {"beta": beta, "radius": radius, **backoff, **regions}
     raise SpecError(
         f"--method {method} has no discrete-time version; for a spec with [sampling] use "
         "place, kalman or hinf",
