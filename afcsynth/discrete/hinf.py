@@ -198,8 +198,8 @@ def _riccati_route(
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if design(ok, math.exp(-mid)) is not None else (lo, mid)
         rho, claim, level = math.exp(-lo), goal, ok
-        gamma_inf = ric.riccati_infimum(model, radius=rho, rtol=1e-4)
-        dares += 14
+        gamma_inf = ric.riccati_infimum(model, radius=rho, rtol=1e-4, upper=ok)
+        dares += 12
     gain = ric.riccati_gain(model, level, radius=rho, center=center)
     if gain is None:
         raise SynthesisError(f"the discrete H∞ Riccati equation has no solution at γ = "

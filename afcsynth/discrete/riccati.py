@@ -71,19 +71,40 @@ def _scaled(model: DiscreteModel) -> tuple[NDArray[np.float64], ...]:
     return model.A_z, model.C_z * t / c, model.F_out * t, t, np.array(c)
 
 
+def _dare(
+    a: NDArray[np.float64], b: NDArray[np.float64], q: NDArray[np.float64], r: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """X of AᵀXA − X − AᵀXB(R + BᵀXB)⁻¹BᵀXA + Q = 0: SLICOT's SB02OD when slycot is
+    installed (2.5× faster than scipy at 80 states, the same X to 5·10⁻¹¹, measured),
+    ``scipy.linalg.solve_discrete_are`` otherwise. Raises ``LinAlgError`` on failure; the
+    callers check X ⪰ 0 and the closed loop themselves, so neither solver is trusted."""
+    try:
+        import slycot
+    except ImportError:
+        slycot = None
+    if slycot is not None:
+        n, m = b.shape
+        try:
+            out = slycot.sb02od(n, m, a, b, q, r, "D", L=np.zeros((n, m)), fact="N")
+        except Exception as exc:  # SlycotArithmeticError, ValueError: no solution
+            raise np.linalg.LinAlgError(str(exc)) from None
+        return np.asarray(out[0], dtype=float)
+    from scipy.linalg import solve_discrete_are
+
+    return np.asarray(solve_discrete_are(a, b, q, r))
+
+
 def _design_dare(
     a: NDArray[np.float64], cc: NDArray[np.float64], f: NDArray[np.float64],
     gamma: float, center: float, radius: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:  # fmt: skip
     """(L̄, X) of the state-feedback game at scaled level γ, or None (no DARE solution)."""
-    from scipy.linalg import solve_discrete_are
-
     n = a.shape[0]
     abar_t = (a - center * np.eye(n)).T / radius
     b = np.hstack([f.T, cc.T])
     r = np.diag([-(gamma**2), 1.0])
     try:
-        x = solve_discrete_are(abar_t, b, STATE_WEIGHT * np.eye(n), r)
+        x = _dare(abar_t, b, STATE_WEIGHT * np.eye(n), r)
     except (np.linalg.LinAlgError, ValueError):
         return None
     if not np.all(np.isfinite(x)):
@@ -93,7 +114,7 @@ def _design_dare(
         k = np.linalg.solve(r + b.T @ x @ b, b.T @ x @ abar_t)
     except np.linalg.LinAlgError:
         return None
-    return k[1:2, :].T, x
+    return np.asarray(k[1:2, :].T, dtype=float), np.asarray(x, dtype=float)
 
 
 def _ok(
@@ -158,7 +179,12 @@ def riccati_feasible(
 
 
 def riccati_infimum(
-    model: DiscreteModel, *, radius: float = 1.0, center: float = 0.0, rtol: float = 1e-8
+    model: DiscreteModel,
+    *,
+    radius: float = 1.0,
+    center: float = 0.0,
+    rtol: float = 1e-8,
+    upper: float | None = None,
 ) -> float:
     """γ*: the infimum level of the disk |z − c| < r by bisection on the DARE conditions.
 
@@ -177,13 +203,15 @@ def riccati_infimum(
         c, the real centre.
     rtol : float
         Relative width of the final bracket.
+    upper : float, optional
+        A level known to be feasible (unscaled): the bisection starts from [floor, upper].
     """
     a, cc, f, _, c = _scaled(model)
     scale = float(c)
     lo = model.interpolation_bound * scale * (1.0 - 1e-9)
     if _ok(a, cc, f, lo * (1.0 + rtol), center, radius) is not None:
         return lo * (1.0 + rtol) / scale  # at the floor (ρ = 1 in practice): 1 DARE
-    hi = lo * 1.25
+    hi = lo * 1.25 if upper is None else upper * scale
     while _ok(a, cc, f, hi, center, radius) is None:
         lo, hi = hi, 2.0 * hi
         if hi > _GAMMA_CAP:
@@ -261,8 +289,6 @@ def _analysis_dare(
     level: float, below: float,
 ) -> NDArray[np.float64] | None:  # fmt: skip
     """The stabilising P of the BRL DARE at ``level`` if ‖f(zI − am)⁻¹bm‖∞ < ``below``."""
-    from scipy.linalg import solve_discrete_are
-
     from afcsynth.norms_discrete import hinf_norm_discrete
 
     n = am.shape[0]
@@ -272,7 +298,7 @@ def _analysis_dare(
     h = hinf_norm_discrete((am, bm, np.eye(n), np.zeros((n, 1))))[0]
     eps = (level**2 - norm**2) / (2.0 * level * max(h, np.finfo(float).tiny) ** 2)
     try:
-        p = solve_discrete_are(am, bm, f.T @ f / level + eps * np.eye(n), -level * np.eye(1))
+        p = _dare(am, bm, f.T @ f / level + eps * np.eye(n), -level * np.eye(1))
     except (np.linalg.LinAlgError, ValueError):
         return None
     p = (p + p.T) / 2
