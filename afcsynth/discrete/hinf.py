@@ -20,7 +20,10 @@ The closed form of :mod:`afcsynth.synthesis.fast` does *not* carry over: there t
 Y is γC_dᵀ whatever P, because L enters the Schur complement only through Y and YYᵀ/γ.
 In discrete time the complement contains LᵀPL = YᵀP⁻¹Y, so the best Y depends on P and
 completing the square leads to the discrete H∞-filter Riccati equation, not to two Stein
-equations. ``hinf_fast`` therefore has no discrete version.
+equations. ``hinf_fast`` therefore has no discrete version; that Riccati equation is the
+``method="riccati"`` route of :func:`dhinf` (:mod:`afcsynth.discrete.riccati`: no SDP, the
+route ``"auto"`` takes above :data:`SDP_MAX_STATES` states, and the only one with a disk
+region or a gain bound).
 
 Strictness, scaling and back-off follow the continuous SDP: the infimum γ*(ρ) with the
 non-strict LMI, then the design at a fixed γ maximising a margin t (every "≻ 0" as "⪰ tI",
