@@ -32,11 +32,14 @@ import numpy.typing as npt
 import scipy.linalg
 import scipy.optimize
 
+from afcsynth import _norm_start as _start
+from afcsynth._hamiltonian import crossings as _crossings
 from afcsynth._threads import blas_threads
 from afcsynth.errors import NonFiniteError, UnsupportedSystemError
 from afcsynth.lti import quasi_triangular as _prepare
 from afcsynth.lti._triangular import QuasiTriangular as _System
 from afcsynth.lti._triangular import evaluate as _freqresp
+from afcsynth.lti.convert import state_space
 
 __all__ = ["UnsupportedSystemError", "hinf_norm", "sigma_max"]
 
@@ -49,16 +52,16 @@ _EPS = float(np.finfo(float).eps)
 #: (``A`` balanced), i.e. poles on the axis up to rounding are unstable.
 _STAB_TOL = 1e-14
 
-#: Relative part of the "eigenvalue is on the imaginary axis" test.  It is
-#: deliberately generous: a falsely flagged eigenvalue only costs a few extra
-#: frequency evaluations, a missed one could make the result too small.
-_IMAG_RTOL = 1e-6
-
-#: Absolute part of that test, in units of ``eps * ||H||_1``.
-_IMAG_ATOL_EPS = 1e3
-
 #: Maximum number of level-set (Hamiltonian) iterations per pass.
 _MAX_ITER = 60
+
+#: Candidate peaks polished by Newton steps per level-set iteration.
+_POLISH = 8
+
+_ZERO = np.zeros(1)
+
+#: From this order on the call runs under :func:`afcsynth._threads.blas_threads`.
+_THREADS_FROM = 32
 
 #: Above this many poles only the least damped ones seed the lower bound.
 _MAX_SEED_POLES = 200
@@ -183,58 +186,6 @@ def _seed_frequencies(sys: _System) -> FloatArray:
         cands.extend((mag[res] * np.sqrt(1.0 - 2.0 * zeta[res] ** 2)).tolist())
     w = np.unique(np.asarray(cands, dtype=float))
     return w[np.isfinite(w)]
-
-
-def _hamiltonian_eigs(sys: _System, gamma: float) -> tuple[ComplexArray, float]:
-    """Eigenvalues of the Hamiltonian of ``G / gamma`` and a norm of it.
-
-    ``gamma`` is a singular value of ``G(jw)`` iff ``jw`` is an eigenvalue.
-    For ``D = 0`` the explicit Hamiltonian
-    ``[[A, B B^T / gamma], [-C^T C / gamma, -A^T]]`` is used, otherwise the
-    equivalent even pencil (no inversion of ``gamma^2 I - D^T D``, which is
-    nearly singular when the peak is at infinity).
-    """
-    a, b, c, d = sys.a, sys.b, sys.c, sys.d
-    n = sys.n
-    p, m = d.shape
-    rg = math.sqrt(gamma)
-    bs = b / rg
-    cs = c / rg
-    if not np.any(d):
-        h = np.block([[a, bs @ bs.T], [-(cs.T @ cs), -a.T]])
-        hnorm = float(np.max(np.sum(np.abs(h), axis=0)))
-        return scipy.linalg.eigvals(h, check_finite=False), hnorm
-    ds = d / gamma
-    size = 2 * n + m + p
-    mm = np.zeros((size, size))
-    i1, i2, i3 = n, 2 * n, 2 * n + m
-    mm[:i1, :i1] = a
-    mm[:i1, i2:i3] = bs
-    mm[i1:i2, i1:i2] = -a.T
-    mm[i1:i2, i3:] = -cs.T
-    mm[i2:i3, i1:i2] = bs.T
-    mm[i2:i3, i2:i3] = -np.eye(m)
-    mm[i2:i3, i3:] = ds.T
-    mm[i3:, :i1] = cs
-    mm[i3:, i2:i3] = ds
-    mm[i3:, i3:] = -np.eye(p)
-    nn = np.zeros((size, size))
-    nn[:i2, :i2] = np.eye(i2)
-    alpha, beta = scipy.linalg.eigvals(mm, nn, homogeneous_eigvals=True, check_finite=False)
-    ok = beta != 0
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        lam = alpha[ok] / beta[ok]
-    lam = lam[np.isfinite(lam)]
-    hnorm = float(np.max(np.sum(np.abs(mm), axis=0)))
-    return lam, hnorm
-
-
-def _crossings(sys: _System, gamma: float) -> FloatArray:
-    """Frequencies ``w >= 0`` where some singular value of G(jw) may equal gamma."""
-    lam, hnorm = _hamiltonian_eigs(sys, gamma)
-    tol = _IMAG_RTOL * np.abs(lam) + _IMAG_ATOL_EPS * _EPS * hnorm
-    on_axis = np.abs(lam.real) <= tol
-    return np.unique(np.abs(lam[on_axis].imag))
 
 
 def _refine(
@@ -389,9 +340,16 @@ def hinf_norm(system: Any, *, rtol: float = 1e-8) -> tuple[float, float]:
         from afcsynth.norms_discrete import hinf_norm_discrete
 
         return hinf_norm_discrete(system, rtol=tol)
-    sys = _prepare(system)
-    with blas_threads(sys.n):
-        return _hinf_norm(sys, tol)
+    abcd = _start.lean_abcd(system)
+    if abcd is None:
+        abcd = state_space(system)
+    closed = _start.first_order(*abcd)
+    if closed is not None:
+        return closed
+    if abcd[0].shape[0] < _THREADS_FROM:  # BLAS threads cannot matter: skip the context
+        return _hinf_norm(_start.prepare(*abcd), tol)
+    with blas_threads(abcd[0].shape[0]):
+        return _hinf_norm(_start.prepare(*abcd), tol)
 
 
 def _is_discrete(system: Any) -> bool:
@@ -414,6 +372,73 @@ def _hinf_norm(sys: _System, tol: float) -> tuple[float, float]:
     if p == 0 or m == 0 or not (np.any(sys.b) and np.any(sys.c)):
         return d_sigma, 0.0
 
+    modal = _start.Modal(sys)
+    if modal.ok:
+        found = _modal_level_set(sys, modal, tol)
+        if found is not None:
+            return found
+    return _level_set(sys, tol)
+
+
+def _polished(
+    sys: _System, modal: _start.Modal, w: FloatArray, g: FloatArray, extra: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The :data:`_POLISH` best of ``w`` (by ``g``) moved to local maxima of the modal
+    σ_max, after the frequencies ``extra``; σ_max at all of them on the quasi-triangular
+    form, and the modal σ_max at the polished ones."""
+    pos = np.flatnonzero((w > 0) & np.isfinite(w))
+    top = pos[np.argsort(-g[pos], kind="stable")[:_POLISH]]
+    w_pol, g_mod, _ = modal.polish(w[top])
+    test = np.concatenate([extra, w_pol])
+    return test, _sigma(sys, test), g_mod
+
+
+def _best(w: FloatArray, g: FloatArray) -> int:
+    """Index of the largest ``g``; values equal to it up to 4 eps go to the lowest ``w``
+    (a maximum at DC is returned at 0, not at a tiny frequency rounding favours)."""
+    top = float(np.max(g))
+    tied = np.flatnonzero(g >= top * (1.0 - 4.0 * _EPS))
+    return int(tied[np.argmin(w[tied])])
+
+
+def _modal_level_set(sys: _System, modal: _start.Modal, tol: float) -> tuple[float, float] | None:
+    """The level-set iteration started at modally polished peaks (:mod:`afcsynth._norm_start`).
+
+    Every value is σ_max on the quasi-triangular form and the stopping test is the
+    Hamiltonian one of :func:`_level_set`; returns None (use :func:`_level_set`) if the
+    modal σ_max disagrees with it at the best peak or the iteration does not settle.
+    """
+    seeds = _seed_frequencies(sys)
+    test, g_test, g_mod = _polished(sys, modal, seeds, modal.sigma(seeds), _ZERO)
+    d_sigma = float(np.linalg.norm(sys.d, 2))
+    k = _best(test, g_test)
+    g_lb, w_lb = float(g_test[k]), float(test[k])
+    if d_sigma > g_lb:
+        g_lb, w_lb = d_sigma, math.inf
+    if not g_lb > 0.0:
+        return None
+    if 0.0 < w_lb < math.inf and not abs(g_mod[k - 1] - g_lb) <= 0.25 * tol * g_lb:
+        # the eigenbasis is not accurate enough to place the peak within rtol: Brent on
+        # the quasi-triangular form from there, then the same certificate
+        g_lb, w_lb = _refine(sys, w_lb, g_lb, test, g_test)
+    for _ in range(_MAX_ITER):
+        gamma = (1.0 + tol) * g_lb
+        ws = _crossings(sys, gamma)
+        if ws.size == 0:
+            return g_lb, w_lb
+        mid = np.concatenate([ws, 0.5 * (ws[:-1] + ws[1:])])
+        g_mid = _sigma(sys, mid)
+        k = _best(mid, g_mid)
+        if not g_mid[k] > gamma:  # flagged eigenvalues without a higher point: artefacts
+            return (float(g_mid[k]), float(mid[k])) if g_mid[k] > g_lb else (g_lb, w_lb)
+        test, g_test, _ = _polished(sys, modal, mid, g_mid, mid[k : k + 1])
+        k = _best(test, g_test)
+        g_lb, w_lb = float(g_test[k]), float(test[k])
+    return None
+
+
+def _level_set(sys: _System, tol: float) -> tuple[float, float]:
+    """Level-set iteration on the quasi-triangular form alone (seeds, Hamiltonian, Brent)."""
     w_seen = np.concatenate([_seed_frequencies(sys), [math.inf]])
     g_seen = _sigma(sys, w_seen)
     k = int(np.argmax(g_seen))
