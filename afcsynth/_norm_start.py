@@ -43,6 +43,9 @@ ComplexArray = npt.NDArray[np.complex128]
 #: so the workspace size cannot change the result).
 SMALL = 64
 
+#: Up to this order a vector G is polished in plain Python arithmetic.
+SCALAR_MAX = 30
+
 #: Newton iterations of :meth:`Modal.polish`.
 _POLISH_ITER = 30
 
@@ -247,6 +250,9 @@ class Modal:
         # residue factors: G = D + (cv * r) @ wb with r = 1 / (jω − λ)
         self.cv = cv
         self.wb = wb
+        if self.vector:  # vector residues: G = d + r @ res
+            self.res = (cv[0][:, None] * wb) if p == 1 else (wb[:, 0][:, None] * cv.T)
+            self.dvec = sys.d.reshape(-1)
 
     def _terms(self, r: ComplexArray) -> ComplexArray:
         """Σᵢ cvᵢ wbᵢ rᵢ for rows of ``r`` (shape (k, n)), as (k, p, m)."""
@@ -296,6 +302,90 @@ class Modal:
         return sv[:, 0] ** 2, 2.0 * sv[:, 0] * ds, np.full(k, np.nan)
 
     def polish(self, w: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
+        """Local maxima of σ_max near the positive finite frequencies ``w``.
+
+        Safeguarded Newton steps on dF/dω = 0, F = σ_max² (the second derivative exact
+        for a vector G, else a secant of the exact slopes, a forward difference at the
+        start); a step is kept only if F increases, otherwise it is halved. A
+        candidate stops when its step falls below 1e−9 of its distance to the nearest
+        pole (σ_max is then within ~1e−18 of the local maximum), when it runs towards
+        DC or infinity (below 0.1 of the smallest or above 10 times the largest pole
+        modulus, where σ_max is monotone but for cancellations; the level-set test
+        catches those) or when it is below a sixteenth of the best. For a vector G of
+        at most :data:`SCALAR_MAX` states the steps run in plain Python complex
+        arithmetic, one candidate after the other (numpy's per-call cost dominates
+        there). Returns the frequencies, their (modal) σ_max and whether every
+        candidate stopped.
+        """
+        if self.vector and self.lam.size <= SCALAR_MAX:
+            return self._polish_scalar(w)
+        return self._polish_numpy(w)
+
+    def _scalar_derivs(self, w: float) -> tuple[float, float, float]:
+        s = 1j * w
+        g = list(self._d_list)
+        gp = [0j] * len(g)
+        gpp = [0j] * len(g)
+        for lam_i, res_i in zip(self._lam_list, self._res_list, strict=True):
+            r = 1.0 / (s - lam_i)
+            r2 = r * r
+            r3 = r2 * r
+            for k, x in enumerate(res_i):
+                g[k] += r * x
+                gp[k] += r2 * x
+                gpp[k] += r3 * x
+        f = fp = fpp = 0.0
+        for gk, gpk, gppk in zip(g, gp, gpp, strict=True):
+            gc = gk.conjugate()
+            f += (gc * gk).real
+            fp += (gc * gpk).imag  # Re(conj(g) · (−j gp)) = Im(conj(g) gp)
+            fpp += (gpk.conjugate() * gpk).real - 2.0 * (gc * gppk).real
+        return f, 2.0 * fp, 2.0 * fpp
+
+    def _polish_scalar(self, ws: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
+        self._lam_list = self.lam.tolist()
+        self._res_list = self.res.tolist()
+        self._d_list = [complex(x) for x in self.dvec.tolist()]
+        mags = [abs(x) for x in self._lam_list]
+        lo, hi = 0.1 * min(mags), 10.0 * max(mags)
+        out_w: list[float] = []
+        out_f: list[float] = []
+        best = 0.0
+        for w0 in ws.tolist():
+            w = float(w0)
+            if any(abs(w - x) <= 1e-3 * x for x in out_w):
+                continue  # converges to a peak already found
+            f, fp, fpp = self._scalar_derivs(w)
+            dist = min(abs(1j * w - x) for x in self._lam_list)
+            cap = math.inf
+            for _ in range(_POLISH_ITER):
+                if fpp < 0.0:
+                    step = -fp / fpp
+                else:
+                    step = math.copysign(0.25 * dist, fp)
+                step = max(-cap, min(cap, step))
+                step = max(-0.9 * w, min(9.0 * w, step))
+                trial = w + step
+                ft, fpt, fppt = self._scalar_derivs(trial)
+                if ft > f and math.isfinite(ft):
+                    w, f, fp, fpp, cap = trial, ft, fpt, fppt, math.inf
+                    dist = min(abs(1j * w - x) for x in self._lam_list)
+                else:
+                    cap = 0.5 * abs(step)
+                if (
+                    abs(step) <= 1e-9 * dist
+                    or fp == 0.0
+                    or cap <= 1e-14 * w
+                    or not lo <= w <= hi
+                    or f < 0.0625 * best
+                ):
+                    break
+            best = max(best, f)
+            out_w.append(w)
+            out_f.append(f)
+        return np.array(out_w), np.sqrt(np.maximum(np.array(out_f), 0.0)), True
+
+    def _polish_numpy(self, w: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
         """Local maxima of σ_max near the positive finite frequencies ``w``.
 
         Safeguarded Newton steps on dF/dω = 0, F = σ_max² (the second derivative exact

@@ -374,7 +374,7 @@ def _hinf_norm(sys: _System, tol: float) -> tuple[float, float]:
 
     modal = _start.Modal(sys)
     if modal.ok:
-        found = _modal_level_set(sys, modal, tol)
+        found = _modal_level_set(sys, modal, tol, d_sigma)
         if found is not None:
             return found
     return _level_set(sys, tol)
@@ -387,8 +387,10 @@ def _polished(
     σ_max, after the frequencies ``extra``; σ_max at all of them on the quasi-triangular
     form, and the modal σ_max at the polished ones."""
     pos = np.flatnonzero((w > 0) & np.isfinite(w))
-    top = pos[np.argsort(-g[pos], kind="stable")[:_POLISH]]
-    w_pol, g_mod, _ = modal.polish(w[top])
+    top = np.sort(w[pos[np.argsort(-g[pos], kind="stable")[:_POLISH]]])
+    if top.size > 1:  # candidates within 0.1 % converge to the same peak: polish one
+        top = top[np.concatenate([[True], np.diff(top) > 1e-3 * top[1:]])]
+    w_pol, g_mod, _ = modal.polish(top)
     test = np.concatenate([extra, w_pol])
     return test, _sigma(sys, test), g_mod
 
@@ -401,7 +403,9 @@ def _best(w: FloatArray, g: FloatArray) -> int:
     return int(tied[np.argmin(w[tied])])
 
 
-def _modal_level_set(sys: _System, modal: _start.Modal, tol: float) -> tuple[float, float] | None:
+def _modal_level_set(
+    sys: _System, modal: _start.Modal, tol: float, d_sigma: float
+) -> tuple[float, float] | None:
     """The level-set iteration started at modally polished peaks (:mod:`afcsynth._norm_start`).
 
     Every value is σ_max on the quasi-triangular form and the stopping test is the
@@ -410,30 +414,43 @@ def _modal_level_set(sys: _System, modal: _start.Modal, tol: float) -> tuple[flo
     """
     seeds = _seed_frequencies(sys)
     test, g_test, g_mod = _polished(sys, modal, seeds, modal.sigma(seeds), _ZERO)
-    d_sigma = float(np.linalg.norm(sys.d, 2))
     k = _best(test, g_test)
     g_lb, w_lb = float(g_test[k]), float(test[k])
     if d_sigma > g_lb:
         g_lb, w_lb = d_sigma, math.inf
     if not g_lb > 0.0:
         return None
-    if 0.0 < w_lb < math.inf and not abs(g_mod[k - 1] - g_lb) <= 0.25 * tol * g_lb:
-        # the eigenbasis is not accurate enough to place the peak within rtol: Brent on
-        # the quasi-triangular form from there, then the same certificate
-        g_lb, w_lb = _refine(sys, w_lb, g_lb, test, g_test)
+    trusted = 0.0 < w_lb < math.inf and abs(g_mod[k - 1] - g_lb) <= 0.25 * tol * g_lb
+    w_seen, g_seen = test, g_test
     for _ in range(_MAX_ITER):
         gamma = (1.0 + tol) * g_lb
         ws = _crossings(sys, gamma)
         if ws.size == 0:
             return g_lb, w_lb
         mid = np.concatenate([ws, 0.5 * (ws[:-1] + ws[1:])])
+        if trusted:
+            # points the modal σ_max puts 0.1 % below the level cannot reach it (the
+            # modal form agreed with the Schur form to rtol/4 at the peak); nor can
+            # points next to the peak that stay within rtol/2 of it (the pair of
+            # eigenvalues splitting off the axis there): flagged eigenvalues are artefacts
+            g_mod = modal.sigma(mid)
+            near = np.abs(mid - w_lb) <= 1e-3 * w_lb
+            keep = (g_mod > (1.0 - 1e-3) * g_lb) & ~(near & (g_mod <= (1.0 + 0.5 * tol) * g_lb))
+            if not np.any(keep):
+                return g_lb, w_lb
+            mid = mid[keep]
         g_mid = _sigma(sys, mid)
         k = _best(mid, g_mid)
         if not g_mid[k] > gamma:  # flagged eigenvalues without a higher point: artefacts
             return (float(g_mid[k]), float(mid[k])) if g_mid[k] > g_lb else (g_lb, w_lb)
-        test, g_test, _ = _polished(sys, modal, mid, g_mid, mid[k : k + 1])
+        w_seen, g_seen = np.concatenate([w_seen, mid]), np.concatenate([g_seen, g_mid])
+        if not trusted:  # the eigenbasis misplaced a peak: Brent on the Schur form
+            g_lb, w_lb = _refine(sys, float(mid[k]), float(g_mid[k]), w_seen, g_seen)
+            continue
+        test, g_test, g_mod = _polished(sys, modal, mid, g_mid, mid[k : k + 1])
         k = _best(test, g_test)
         g_lb, w_lb = float(g_test[k]), float(test[k])
+        trusted = k > 0 and abs(g_mod[k - 1] - g_lb) <= 0.25 * tol * g_lb
     return None
 
 

@@ -81,11 +81,13 @@ def _threads(count: int | None) -> Any:
 
 
 def _best(fn: Callable[[], Any], repeats: int) -> float:
+    """Least CPU time (``time.process_time``) of ``repeats`` runs: on a shared machine the
+    wall time also counts the other jobs' turns."""
     best = math.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best
 
 
