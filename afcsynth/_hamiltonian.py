@@ -40,7 +40,9 @@ _IMAG_RTOL = 1e-6
 _IMAG_ATOL_EPS = 1e3
 
 
-def hamiltonian_eigs(sys: _System, gamma: float) -> tuple[ComplexArray, float]:
+def hamiltonian_eigs(
+    sys: _System, gamma: float, *, pencil: bool = False
+) -> tuple[ComplexArray, float]:
     """Eigenvalues of the Hamiltonian of ``G / gamma`` and a norm of it.
 
     ``gamma`` is a singular value of ``G(jw)`` iff ``jw`` is an eigenvalue.
@@ -51,7 +53,8 @@ def hamiltonian_eigs(sys: _System, gamma: float) -> tuple[ComplexArray, float]:
     inverses well conditioned), ``[[A - Bs R^-1 Ds^T Cs, -Bs R^-1 Bs^T],
     [Cs^T S^-1 Cs, -(A - Bs R^-1 Ds^T Cs)^T]]`` (``Bs = B / sqrt(gamma)``,
     ``Cs = C / sqrt(gamma)``); otherwise the equivalent even pencil (no inversion of
-    ``gamma^2 I - D^T D``, which is nearly singular when the peak is at infinity).
+    ``gamma^2 I - D^T D``, which is nearly singular when the peak is at infinity);
+    ``pencil=True`` forces the pencil.
     """
     a, b, c, d = sys.a, sys.b, sys.c, sys.d
     n = sys.n
@@ -61,7 +64,7 @@ def hamiltonian_eigs(sys: _System, gamma: float) -> tuple[ComplexArray, float]:
     cs = c / rg
     ds = d / gamma
     zero_d = not np.any(d)
-    if zero_d or np.linalg.norm(ds, 2) <= 0.5:
+    if not pencil and (zero_d or np.linalg.norm(ds, 2) <= 0.5):
         h = np.empty((2 * n, 2 * n))
         if zero_d:
             h[:n, :n] = a

@@ -1,0 +1,186 @@
+"""Issue 18 item 6: `hinf_norm` against SLICOT AB13DD, time and accuracy, same systems.
+
+Times are CPU seconds (``time.process_time``), least of several passes, both codes in the
+same run (benchmarks/norms_bench.py). The quick tests hold generous margins so that a
+loaded machine does not fail them; the targets are the ``slow`` tests.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import afcsynth._hamiltonian as ham
+from afcsynth import _norm_start as start
+from afcsynth.norms import _level_set, hinf_norm, sigma_max
+from benchmarks import norms_bench
+
+slycot = pytest.importorskip("slycot")
+
+
+def _ratio(order: int, count: int, repeats: int = 3) -> float:
+    rng = np.random.default_rng([11, order])
+    systems = [norms_bench.random_order(rng, order) for _ in range(count)]
+    with norms_bench._threads(1):
+        ours = norms_bench._best(lambda: [hinf_norm(s) for s in systems], repeats)
+        ref = norms_bench._best(lambda: [norms_bench.ab13dd(*s) for s in systems], repeats)
+    return ours / ref
+
+
+def test_quick_ratio_against_ab13dd() -> None:
+    # measured here (load 7–14 on 2 cores): order 1 1.1×, order 20 3.6–3.8×, order 50
+    # 1.8–2.0×; before this work 1.1×→40×, 7.0× and 3.4×
+    assert _ratio(1, 40) < 4.0
+    assert _ratio(20, 12) < 8.0
+
+
+def test_one_hamiltonian_eigenproblem_per_norm(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The start point is the peak: the first level test certifies (the time at n ≥ 20)."""
+    calls = [0]
+    real = ham.hamiltonian_eigs
+
+    def counting(*args: object) -> object:
+        calls[0] += 1
+        return real(*args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(ham, "hamiltonian_eigs", counting)
+    rng = np.random.default_rng(2)
+    systems = [norms_bench.random_order(rng, int(rng.integers(2, 21))) for _ in range(60)]
+    for s in systems:
+        hinf_norm(s)
+    assert calls[0] <= 1.15 * len(systems), calls[0]
+
+
+@pytest.mark.slow
+def test_target_ahead_of_ab13dd_from_order_100() -> None:
+    # measured (one thread) 1.8× at 50, 0.9–1.02× at 100, 0.9× at 200: at parity at 100
+    # and ahead from 200, where the one Hamiltonian eigenproblem is most of both times
+    assert _ratio(50, 6) <= 2.0
+    assert _ratio(100, 3, repeats=2) <= 1.1
+    assert _ratio(200, 2, repeats=2) < 1.0
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    reason="issue 18 item 6 open below order 50: measured 28× (order 2), 18× (4), 10× (8), "
+    "3.6× (20) AB13DD's CPU time — the per-call numpy overhead of the set-up, the start "
+    "point and the level test (~300 numpy calls) against one Fortran call",
+    strict=False,
+)
+@pytest.mark.parametrize("order", [2, 4, 8, 12, 16, 20])
+def test_target_within_two_of_ab13dd_on_small_systems(order: int) -> None:
+    assert _ratio(order, 40, repeats=5) <= 2.0
+
+
+# --------------------------------------------------------------------------
+# accuracy
+# --------------------------------------------------------------------------
+
+
+def _systems(count: int, seed: int) -> list[tuple[np.ndarray, ...]]:
+    """Orders 1–12; a third lightly damped (ζ = 1e−6…1e−3), gains up to 1e4."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(count):
+        n = int(rng.integers(1, 13))
+        a, b, c, d = norms_bench.random_order(rng, n)
+        if i % 3 == 0:  # force light damping: modal blocks with ζ = 10^U(−6, −3)
+            blocks = []
+            while sum(x.shape[0] for x in blocks) < n:
+                if n - sum(x.shape[0] for x in blocks) >= 2:
+                    wn, z = 10 ** rng.uniform(-2, 2), 10 ** rng.uniform(-6, -3)
+                    re, im = -z * wn, wn * math.sqrt(1 - z * z)
+                    blocks.append(np.array([[re, im], [-im, re]]))
+                else:
+                    blocks.append(np.array([[-(10 ** rng.uniform(-2, 2))]]))
+            t = np.linalg.qr(rng.normal(size=(n, n)))[0] @ np.diag(10 ** rng.uniform(-0.5, 0.5, n))
+            import scipy.linalg
+
+            a = np.linalg.solve(t, scipy.linalg.block_diag(*blocks) @ t)
+        if i % 5 == 1:
+            b = b * 10.0 ** rng.uniform(2, 4)  # high gain
+        out.append((a, b, c, d))
+    return out
+
+
+def test_agrees_with_ab13dd_on_240_random_systems() -> None:
+    rel = []
+    for i, s in enumerate(_systems(240, 99)):
+        value, peak = hinf_norm(s)
+        ref = norms_bench.ab13dd(*s)
+        assert value == pytest.approx(ref, rel=1e-6), (i, value, ref)
+        at = float(sigma_max(s, [peak])[0])
+        assert at == pytest.approx(value, rel=1e-12), i  # attained at the peak
+        rel.append(abs(value - ref) / ref)
+    assert float(np.median(rel)) < 1e-11, np.median(rel)
+
+
+def test_same_values_as_the_schur_form_iteration() -> None:
+    """The modal start changes the cost, not the result: against the level-set iteration
+    on the quasi-triangular form alone (seeds, Hamiltonian, Brent), rtol 1e−8 each."""
+    diffs = []
+    for s in _systems(120, 5):
+        value, _ = hinf_norm(s)
+        old, _ = _level_set(start.prepare(*s), 1e-8)
+        assert value >= old * (1 - 1e-8)  # never below the older lower bound
+        diffs.append(abs(value - old) / old)
+    assert float(np.median(diffs)) < 1e-12
+    assert max(diffs) < 2e-8
+
+
+# --------------------------------------------------------------------------
+# the pieces
+# --------------------------------------------------------------------------
+
+
+def test_first_order_closed_form() -> None:
+    rng = np.random.default_rng(4)
+    grid = np.concatenate([[0.0], np.geomspace(1e-4, 1e4, 4001), [np.inf]])
+    for _ in range(30):
+        p, m = (1, int(rng.integers(1, 4))) if rng.random() < 0.5 else (int(rng.integers(1, 4)), 1)
+        a = np.array([[-(10 ** rng.uniform(-2, 2))]])
+        b, c = rng.normal(size=(1, m)), rng.normal(size=(p, 1))
+        d = rng.normal(size=(p, m)) * (rng.random() < 0.6)
+        value, peak = hinf_norm((a, b, c, d))
+        assert value == pytest.approx(float(np.max(sigma_max((a, b, c, d), grid))), rel=1e-12)
+        assert peak in (0.0, math.inf)
+    assert hinf_norm((np.array([[0.0]]), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)))) == (
+        math.inf,
+        0.0,
+    )
+
+
+def test_components_match_scipy_and_triangularise() -> None:
+    from afcsynth.lti._triangular import _topological_components
+
+    rng = np.random.default_rng(8)
+    for _ in range(50):
+        n = int(rng.integers(2, 30))
+        nz = rng.random((n, n)) < rng.uniform(0.02, 0.3)
+        comps = start._components(nz)
+        assert comps is not None
+        ref = _topological_components(nz.astype(float))
+        assert sorted(map(tuple, comps)) == sorted(map(tuple, ref))
+        perm = np.concatenate(comps)
+        owner = np.empty(n, dtype=int)
+        for k, comp in enumerate(comps):
+            owner[comp] = k
+        rows, cols = np.nonzero(nz)
+        assert np.all(owner[rows] <= owner[cols])  # block upper triangular
+        assert sorted(perm.tolist()) == list(range(n))
+
+
+def test_explicit_hamiltonian_with_feedthrough_matches_the_pencil() -> None:
+    rng = np.random.default_rng(6)
+    for _ in range(10):
+        a, b, c, _ = norms_bench.random_order(rng, 6)
+        d = 0.05 * rng.normal(size=(c.shape[0], b.shape[1]))
+        sys = start.prepare(a, b, c, d)
+        gamma = 0.9 * hinf_norm((a, b, c, d))[0]
+        lam, _ = ham.hamiltonian_eigs(sys, gamma)
+        lam_p, _ = ham.hamiltonian_eigs(sys, gamma, pencil=True)
+        assert lam.size == lam_p.size == 2 * a.shape[0]
+        dist = np.min(np.abs(lam[:, None] - lam_p[None, :]), axis=1)
+        assert np.max(dist) <= 1e-9 * np.max(np.abs(lam))
