@@ -238,11 +238,8 @@ class Modal:
             first = second - 1
         v[:, first] = vr[:, first] + 1j * vr[:, second]
         v[:, second] = vr[:, first] - 1j * vr[:, second]
-        try:
-            wb = np.linalg.solve(v, sys.zb.astype(complex))
-        except np.linalg.LinAlgError:
-            self.ok = False
-            wb = np.zeros((v.shape[0], sys.b.shape[1]), dtype=complex)
+        _, _, wb, info_solve = lapack.zgesv(v, sys.zb.astype(complex))
+        self.ok = self.ok and info_solve == 0
         cv = sys.cz @ v
         self.ok = self.ok and bool(np.all(np.isfinite(wb)))
         self.lam = lam
@@ -361,6 +358,8 @@ class Modal:
             dist = min(abs(1j * w - x) for x in self._lam_list)
             cap = math.inf
             for _ in range(_POLISH_ITER):
+                if fpp < 0.0 and fp * fp <= -4e-16 * fpp * f:
+                    break  # the Newton step would gain less than 2e-16 of F
                 if fpp < 0.0:
                     step = -fp / fpp
                 else:

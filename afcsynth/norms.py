@@ -360,7 +360,10 @@ def _is_discrete(system: Any) -> bool:
 
 def _hinf_norm(sys: _System, tol: float) -> tuple[float, float]:
     p, m = sys.d.shape
-    d_sigma = float(np.linalg.norm(sys.d, 2)) if p and m else 0.0
+    if p == 1 or m == 1:  # a vector: its Euclidean norm (no SVD)
+        d_sigma = float(np.sqrt(np.sum(sys.d * sys.d)))
+    else:
+        d_sigma = float(np.linalg.norm(sys.d, 2)) if p and m else 0.0
 
     if sys.n == 0:
         return d_sigma, 0.0
