@@ -121,6 +121,55 @@ def order_row(order: int, *, seed: int = 3, repeats: int = 5) -> dict[str, Any]:
     return row
 
 
+STAGE_ORDERS = (4, 20, 200)
+
+
+def stages(order: int, *, seed: int = 3, repeats: int = 5) -> dict[str, float]:
+    """Mean CPU time per system [s] of the parts of one ``hinf_norm`` call at ``order``.
+
+    *set-up*: validation, balancing, components, Schur forms, poles
+    (:func:`afcsynth._norm_start.prepare`); *eigenbasis*: :class:`~afcsynth._norm_start.Modal`;
+    *start point*: the seeds, their modal σ_max, the Newton polish and σ_max on the
+    Schur form; *level test*: one Hamiltonian eigenvalue problem and its on-axis test;
+    *total*: the whole call, the rest being the stability test, the checks of the test
+    points and Python glue.
+    """
+    from afcsynth import _hamiltonian, _norm_start
+    from afcsynth import norms as nm
+
+    systems = _systems(order, seed)
+    reps = repeats if order <= 50 else 1
+    with _threads(1):
+        total = _best(lambda: [afc.hinf_norm(s) for s in systems], reps)
+        ref = _best(lambda: [ab13dd(*s) for s in systems], reps)
+        prep = _best(lambda: [_norm_start.prepare(*s) for s in systems], reps)
+        forms = [_norm_start.prepare(*s) for s in systems]
+        modal = _best(lambda: [_norm_start.Modal(q) for q in forms], reps)
+        modals = [_norm_start.Modal(q) for q in forms]
+        seeds = [nm._seed_frequencies(q) for q in forms]
+
+        def start() -> None:
+            for q, m, w in zip(forms, modals, seeds, strict=True):
+                nm._polished(q, m, w, m.sigma(w), nm._ZERO)
+
+        t_start = _best(start, reps)
+        levels = [(1.0 + 1e-8) * afc.hinf_norm(s)[0] for s in systems]
+        test = _best(
+            lambda: [_hamiltonian.crossings(q, g) for q, g in zip(forms, levels, strict=True)],
+            reps,
+        )
+    k = len(systems)
+    return {
+        "order": order,
+        "total": total / k,
+        "ab13dd": ref / k,
+        "setup": prep / k,
+        "modal": modal / k,
+        "start": t_start / k,
+        "level": test / k,
+    }
+
+
 def per_order(orders: tuple[int, ...] = ORDERS, *, seed: int = 3) -> list[dict[str, Any]]:
     """:func:`order_row` for each order."""
     return [order_row(n, seed=seed) for n in orders]
@@ -156,7 +205,9 @@ def run(cases: int = 300, seed: int = 7) -> dict[str, Any]:
     }
 
 
-def _lines(res: dict[str, Any], rows: list[dict[str, Any]]) -> Iterator[str]:
+def _lines(
+    res: dict[str, Any], rows: list[dict[str, Any]], parts: list[dict[str, float]]
+) -> Iterator[str]:
     yield "## H∞ norm: `afcsynth.hinf_norm` against SLICOT AB13DD (slycot)"
     yield ""
     yield (
@@ -191,11 +242,38 @@ def _lines(res: dict[str, Any], rows: list[dict[str, Any]]) -> Iterator[str]:
             f"{r['ratio_default']:.2f} | {r['median_rel']:.1e} | {r['max_rel']:.1e} |"
         )
     yield ""
+    if not parts:
+        return
+    yield (
+        "Where the time goes (CPU µs per system, one thread, the same systems; "
+        "`benchmarks.norms_bench.stages`): *set-up* = balancing, components, Schur forms "
+        "and poles; *eigenbasis* = the eigenvectors of the quasi-triangular T; *start "
+        "point* = seeds, their modal σ_max, the Newton polish and σ_max on the Schur form; "
+        "*level test* = one Hamiltonian eigenvalue problem; *rest* = the stability test, "
+        "the test points the level test flags, validation and Python glue."
+    )
+    yield ""
+    yield "| order | AB13DD | afcsynth | set-up | eigenbasis | start point | level test | rest |"
+    yield "| --- | --- | --- | --- | --- | --- | --- | --- |"
+    for p in parts:
+        # the parts are timed separately: at 200 states their sum can exceed the call
+        rest = max(0.0, p["total"] - p["setup"] - p["modal"] - p["start"] - p["level"])
+        yield (
+            f"| {p['order']} | {p['ab13dd'] * 1e6:.0f} | {p['total'] * 1e6:.0f} | "
+            f"{p['setup'] * 1e6:.0f} | {p['modal'] * 1e6:.0f} | {p['start'] * 1e6:.0f} | "
+            f"{p['level'] * 1e6:.0f} | {rest * 1e6:.0f} |"
+        )
+    yield ""
 
 
-def section(res: dict[str, Any], rows: list[dict[str, Any]], notes: str = "") -> list[str]:
-    """The section's lines, between its markers (``notes``: hand-written text after)."""
-    return [BEGIN, "", *_lines(res, rows), *([notes, ""] if notes else []), END, ""]
+def section(
+    res: dict[str, Any],
+    rows: list[dict[str, Any]],
+    parts: list[dict[str, float]] | None = None,
+) -> list[str]:
+    """The section's lines between its markers: :func:`run`'s result, the
+    :func:`per_order` rows, the :func:`stages` breakdowns and :data:`NOTES`."""
+    return [BEGIN, "", *_lines(res, rows, parts or []), NOTES, "", END, ""]
 
 
 def splice(text: str, block: list[str]) -> str:
@@ -230,15 +308,60 @@ def main(argv: list[str] | None = None) -> int:
         print({k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in rows[-1].items()})
     if args.print:
         return 0
+    parts = [stages(n) for n in STAGE_ORDERS]
+    for p in parts:
+        print({k: f"{v:.3g}" for k, v in p.items()})
     res = run()
-    notes = NOTES_FILE.read_text().strip() if NOTES_FILE.exists() else ""
     old = args.out.read_text() if args.out.exists() else ""
-    args.out.write_text(splice(old, section(res, rows, notes)))
+    args.out.write_text(splice(old, section(res, rows, parts)))
     print(f"wrote {args.out}")
     return 0
 
 
-NOTES_FILE = Path(__file__).with_name("norms_notes.md")
+NOTES = (
+    "How it works (`afcsynth/norms.py`, `_norm_start.py`, `_hamiltonian.py`): the level-set "
+    "algorithm costs one Hamiltonian eigenvalue problem per iteration, so `hinf_norm` now "
+    "starts it at the peak itself — the seeds (DC, the pole frequencies, the resonances of "
+    "the least damped modes) are evaluated on all frequencies at once through one "
+    "eigen-decomposition of the quasi-triangular T, the best are moved to local maxima of "
+    "σ_max by Newton steps on dσ/dω (plain Python arithmetic up to 30 states for a vector "
+    "G, vectorised numpy above), and σ_max there is taken on the balanced Schur form, as "
+    "`sigma_max` computes it. The first level test at (1 + rtol)·γ then certifies on "
+    "almost every system (1.0–1.08 Hamiltonian eigenproblems per norm above, against "
+    "1.3–2.3 before, plus a Brent polish of the peak on every call). Every returned value is still "
+    "σ_max on the Schur form at the returned peak and every bound the Hamiltonian test's; "
+    "where the modal and the Schur-form σ_max differ by more than rtol/4 at the peak (a "
+    "poorly conditioned eigenbasis) the flagged test points are evaluated on the Schur "
+    "form and polished by Brent, as before. One state with a vector G or D = 0 is a closed "
+    "form (σ_max is monotone in ω²); D ≠ 0 uses the explicit Hamiltonian with R = DₛᵀDₛ − I "
+    "while σ_max(D) ≤ γ/2, the even pencil (3× dearer) only above.\n\n"
+    "Against the issue's targets: ahead of AB13DD from order 100 (at parity at 100, ahead "
+    "at 200, one thread; with the default threads AB13DD's own BLAS threads on this loaded "
+    "machine make it several times slower), within 2× at order 50 — **but not within 2× "
+    "below order 50**: from 3× at order 20 to ~25× at orders 2–4. At those sizes "
+    "AB13DD's whole run is one compiled call of 15–90 µs, while `hinf_norm` makes about "
+    "300 numpy/LAPACK calls at 1–2 µs each under this load (the table above: the start "
+    "point — for a MIMO G a handful of numpy Newton steps with batched SVDs, ~100 µs "
+    "each; for a vector G plain-Python steps — and the glue around the level test are the "
+    "largest parts, the set-up, the eigenbasis and the Hamiltonian itself a few tens of "
+    "µs each): no single part dominates, so only a compiled kernel (or a far smaller "
+    "pipeline for n ≤ 8) would close the gap. Order 1 is the closed form (~1.1×). Before "
+    "this work (the same systems, CPU time, one session): 57× at order 2, 31× at 4, 22× at "
+    "8, 7.0× at 20 and 1.7× at 100. The "
+    "slow test `tests/test_norms_performance.py::test_target_within_two_of_ab13dd_on_small_systems` "
+    "records it as open (xfail); `test_target_ahead_of_ab13dd_from_order_100` asserts "
+    "≤ 2× at 50, ≤ 1.1× at 100 and < 1× at 200.\n\n"
+    "Accuracy is unchanged: the values are those of the previous level-set iteration on "
+    "the Schur form (median difference below 1e−12, at most 2e−8 = 2·rtol, on 120 random "
+    "systems: `test_same_values_as_the_schur_form_iteration`), and each is attained "
+    "(σ_max at the returned peak reproduces it to 1e−12). The largest differences from "
+    "AB13DD in the per-order table (3.6e−8 to 7.3e−8 at orders 12–20, lightly damped "
+    "modes with gains near 10⁶) are AB13DD high: σ_max in 40-digit arithmetic (mpmath) "
+    "at the common peak frequency lies 4.5e−9, 1.9e−8 and 4.9e−9 from afcsynth's value "
+    "and 4.0e−8, 5.4e−8 and 4.8e−8 below AB13DD's (orders 12, 16, 20; measured "
+    "2026-12-15) — both within the conditioning of those responses, "
+    "ε‖A‖κ(V)/ζ ≈ 1e−8, and afcsynth the closer."
+)
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -220,6 +220,8 @@ def render(quick: bool = False, mc_samples: int = MC_SAMPLES) -> str:
         fast_sizes=(50,) if quick else (50, 100, 200),
     )
     norms = norms_bench.run(100 if quick else 300)
+    norms_rows = norms_bench.per_order((1, 4, 20) if quick else norms_bench.ORDERS)
+    norms_parts = [norms_bench.stages(n) for n in ((4,) if quick else norms_bench.STAGE_ORDERS)]
     sim = sim_bench.run()
     mc = verify_bench.run(500 if quick else mc_samples)
     afcr = afc_bench.run()
@@ -281,22 +283,8 @@ def render(quick: bool = False, mc_samples: int = MC_SAMPLES) -> str:
                 "cond(P), each O(n³) at n = 401)."
             )
         )
+    lines += ["", *norms_bench.section(norms, norms_rows, norms_parts)]
     lines += [
-        "",
-        "## H∞ norm: `afcsynth.hinf_norm` against SLICOT AB13DD (slycot)",
-        "",
-        f"{norms['cases']} random stable systems (orders 1–10, SISO and MIMO).",
-        "",
-        "| | afcsynth | AB13DD |",
-        "| --- | --- | --- |",
-        f"| total time [s] | {norms['t_ours']:.3f} | {norms['t_ref']:.3f} |",
-        "",
-        f"AB13DD (compiled Fortran) is {1 / norms['ratio']:.0f}× faster on these small systems. "
-        f"Median relative difference {norms['median_rel_diff']:.1e}; the largest, "
-        f"{norms['max_rel_diff']:.1e}, is a case where AB13DD is low: afcsynth returns "
-        f"{norms['worst_ours']:.10g}, attained (σ_max at its peak = {norms['worst_attained']:.10g}, "
-        f"a 200 000-point grid gives {norms['worst_grid']:.10g}), AB13DD {norms['worst_ab13dd']:.10g}.",
-        "",
         "## Simulation: exact engine against python-control",
         "",
         "Example 4.3's DOB-AFC loop with the thesis's placement gain, 100 s, outputs every "
