@@ -43,6 +43,8 @@ ComplexArray = npt.NDArray[np.complex128]
 #: so the workspace size cannot change the result).
 SMALL = 64
 
+_EPS = float(np.finfo(float).eps)
+
 #: Up to this order a vector G is polished in plain Python arithmetic.
 SCALAR_MAX = 30
 
@@ -214,6 +216,12 @@ def prepare(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> Quasi
     )
 
 
+def _tiny(w: Any, dist: Any) -> Any:
+    """The location tolerance of :meth:`Modal.polish`: 1e−12 ω, or 1e−9 of the distance to
+    the nearest pole if that is smaller (narrow peaks), never below 4 ε ω."""
+    return np.maximum(4.0 * _EPS * w, np.minimum(1e-12 * w, 1e-9 * dist))
+
+
 class Modal:
     """G(jω) = D + Σᵢ rᵢ / (jω − λᵢ) from one eigen-decomposition, vectorised.
 
@@ -306,8 +314,9 @@ class Modal:
         Safeguarded Newton steps on dF/dω = 0, F = σ_max² (the second derivative exact
         for a vector G, else a secant of the exact slopes, a forward difference at the
         start); a step is kept only if F increases, otherwise it is halved. A
-        candidate stops when its step falls below 1e−9 of its distance to the nearest
-        pole (σ_max is then within ~1e−18 of the local maximum), when it runs towards
+        candidate stops when its step falls below 1e−12 ω, or 1e−9 of its distance to
+        the nearest pole if smaller (the location matters to callers that refine
+        frequency grids at the peak, the value is then exact to rounding), when it runs towards
         DC or infinity (below 0.1 of the smallest or above 10 times the largest pole
         modulus, where σ_max is monotone but for cancellations; the level-set test
         catches those) or when it is below a sixteenth of the best. For a vector G of
@@ -358,8 +367,8 @@ class Modal:
             dist = min(abs(1j * w - x) for x in self._lam_list)
             cap = math.inf
             for _ in range(_POLISH_ITER):
-                if fpp < 0.0 and fp * fp <= -4e-16 * fpp * f:
-                    break  # the Newton step would gain less than 2e-16 of F
+                if fpp < 0.0 and abs(fp) <= -fpp * _tiny(w, dist):
+                    break  # the Newton step is below the location tolerance
                 if fpp < 0.0:
                     step = -fp / fpp
                 else:
@@ -374,7 +383,7 @@ class Modal:
                 else:
                     cap = 0.5 * abs(step)
                 if (
-                    abs(step) <= 1e-9 * dist
+                    abs(step) <= _tiny(w, dist)
                     or fp == 0.0
                     or cap <= 1e-14 * w
                     or not lo <= w <= hi
@@ -392,8 +401,9 @@ class Modal:
         Safeguarded Newton steps on dF/dω = 0, F = σ_max² (the second derivative exact
         for a vector G, else a secant of the exact slopes, a forward difference at the
         start); a step is kept only if F increases, otherwise it is halved. A
-        candidate stops when its step falls below 1e−9 of its distance to the nearest
-        pole (σ_max is then within ~1e−18 of the local maximum), when it runs towards
+        candidate stops when its step falls below 1e−12 ω, or 1e−9 of its distance to
+        the nearest pole if smaller (the location matters to callers that refine
+        frequency grids at the peak, the value is then exact to rounding), when it runs towards
         DC or infinity (below 0.1 of the smallest or above 10 times the largest pole
         modulus, where σ_max is monotone but for cancellations; the level-set test
         catches those) or when it is below a quarter of the best. Returns the
@@ -428,7 +438,7 @@ class Modal:
                 fp = np.where(better, fpt, fp)
                 fpp = np.where(better, fppt, fpp)
                 cap = np.where(better, np.inf, 0.5 * np.abs(step))
-                done |= (np.abs(step) <= 1e-9 * dist) | (fp == 0) | (cap <= 1e-14 * w)
+                done |= (np.abs(step) <= _tiny(w, dist)) | (fp == 0) | (cap <= 1e-14 * w)
                 done |= (w < lo) | (w > hi) | (f < 0.0625 * np.max(f))
                 if done.all():
                     break
