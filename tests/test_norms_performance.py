@@ -184,3 +184,21 @@ def test_explicit_hamiltonian_with_feedthrough_matches_the_pencil() -> None:
         assert lam.size == lam_p.size == 2 * a.shape[0]
         dist = np.min(np.abs(lam[:, None] - lam_p[None, :]), axis=1)
         assert np.max(dist) <= 1e-9 * np.max(np.abs(lam))
+
+
+def test_repeated_poles_same_as_the_schur_form_iteration() -> None:
+    """Nearly defective eigenbases (repeated real or lightly damped poles, a Jordan block)
+    do not change the result: against the Schur-form iteration to 1e−12."""
+    from afcsynth.lti import state_space
+
+    systems = []
+    for k in range(2, 9):
+        systems.append(state_space(([1.0, 0.5], np.real(np.poly([-1.0] * k)))))
+        systems.append(state_space(([1.0, 0.5], np.real(np.poly([-0.01 + 1j, -0.01 - 1j] * k)))))
+    for n in (3, 6, 10):
+        a = -np.eye(n) + np.diag(np.ones(n - 1), 1)
+        systems.append((a, np.ones((n, 1)), np.ones((1, n)), np.zeros((1, 1))))
+    for s in systems:
+        value, _ = hinf_norm(s)
+        old, _ = _level_set(start.prepare(*s), 1e-8)
+        assert value == pytest.approx(old, rel=1e-12)
