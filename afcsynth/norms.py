@@ -60,9 +60,6 @@ _POLISH = 8
 
 _ZERO = np.zeros(1)
 
-#: From this order on the call runs under :func:`afcsynth._threads.blas_threads`.
-_THREADS_FROM = 32
-
 #: Above this many poles only the least damped ones seed the lower bound.
 _MAX_SEED_POLES = 200
 
@@ -346,8 +343,6 @@ def hinf_norm(system: Any, *, rtol: float = 1e-8) -> tuple[float, float]:
     closed = _start.first_order(*abcd)
     if closed is not None:
         return closed
-    if abcd[0].shape[0] < _THREADS_FROM:  # BLAS threads cannot matter: skip the context
-        return _hinf_norm(_start.prepare(*abcd), tol)
     with blas_threads(abcd[0].shape[0]):
         return _hinf_norm(_start.prepare(*abcd), tol)
 
