@@ -338,7 +338,7 @@ NOTES = (
     "Against the issue's targets: ahead of AB13DD from order 100 (at parity at 100, ahead "
     "at 200, one thread; with the default threads AB13DD's own BLAS threads on this loaded "
     "machine make it several times slower), within 2× at order 50 — **but not within 2× "
-    "below order 50**: from 3× at order 20 to ~25× at orders 2–4. At those sizes "
+    "below order 50**: from about 4× at order 20 to 17–29× at orders 2–4. At those sizes "
     "AB13DD's whole run is one compiled call of 15–90 µs, while `hinf_norm` makes about "
     "300 numpy/LAPACK calls at 1–2 µs each under this load (the table above: the start "
     "point — for a MIMO G a handful of numpy Newton steps with batched SVDs, ~100 µs "

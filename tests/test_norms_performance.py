@@ -30,8 +30,8 @@ def _ratio(order: int, count: int, repeats: int = 3) -> float:
 
 
 def test_quick_ratio_against_ab13dd() -> None:
-    # measured here (load 7–14 on 2 cores): order 1 1.1×, order 20 3.6–3.8×, order 50
-    # 1.8–2.0×; before this work 1.1×→40×, 7.0× and 3.4×
+    # measured here (load 3–14 on 2 cores): order 1 1.1–1.2×, order 20 3.3–3.9×, order 50
+    # 1.7–2.0×; before this work 40× at order 1, 7.0× at 20 and 3.4× at 50
     assert _ratio(1, 40) < 4.0
     assert _ratio(20, 12) < 8.0
 
@@ -64,8 +64,8 @@ def test_target_ahead_of_ab13dd_from_order_100() -> None:
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="issue 18 item 6 open below order 50: measured 28× (order 2), 18× (4), 10× (8), "
-    "3.6× (20) AB13DD's CPU time — the per-call numpy overhead of the set-up, the start "
+    reason="issue 18 item 6 open below order 50: measured 27–29× (order 2), 17–19× (4), 9–11× (8), "
+    "3.3–3.9× (20) AB13DD's CPU time — the per-call numpy overhead of the set-up, the start "
     "point and the level test (~300 numpy calls) against one Fortran call",
     strict=False,
 )
