@@ -1,8 +1,17 @@
-"""afcsynth.hinf_norm against SLICOT AB13DD (slycot), on the same random systems."""
+"""afcsynth.hinf_norm against SLICOT AB13DD (slycot), on the same random systems.
+
+``python -m benchmarks.norms_bench`` rewrites the "H∞ norm" section of docs/performance.md
+(between its markers) in place; :func:`run` is the 300-system comparison the full
+``python -m benchmarks.run`` uses, :func:`per_order` the sweep over orders 1–200.
+"""
 
 from __future__ import annotations
 
+import math
+import os
 import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -10,27 +19,175 @@ import numpy as np
 import afcsynth as afc
 from reliability.generators import random_stable_ss
 
+DOC = Path(__file__).resolve().parents[1] / "docs" / "performance.md"
+ORDERS = (1, 2, 4, 8, 12, 16, 20, 50, 100, 200)
+BEGIN = "<!-- norms_bench: begin (python -m benchmarks.norms_bench) -->"
+END = "<!-- norms_bench: end -->"
 
-def run(cases: int = 300, seed: int = 7) -> dict[str, Any]:
+
+def ab13dd(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> float:
+    """SLICOT AB13DD's L∞ norm (continuous, E = I, no equilibration, tol 1e−10)."""
     import slycot
 
+    n, m, p = a.shape[0], b.shape[1], c.shape[0]
+    jobd = "D" if np.any(d) else "Z"
+    out = slycot.ab13dd("C", "I", "N", jobd, n, m, p, a, np.eye(n), b, c, d, tol=1e-10)
+    return float(out[0])
+
+
+def random_order(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
+    """A random stable system of order ``n``, drawn like :func:`random_stable_ss`.
+
+    Poles of modulus 10^U(−2, 2), 60 % in complex pairs with damping 10^U(−4, 0) (one in
+    five systems lightly damped, ζ = 10^U(−6, −3)), a random well-conditioned basis;
+    SISO in 70 % of the systems, else up to 3 × 3; a nonzero D in 30 %; gain 10^U(−2, 3).
+    """
+    light = rng.random() < 0.2
+    poles: list[complex] = []
+    while len(poles) < n:
+        mag = 10 ** rng.uniform(-2, 2)
+        if n - len(poles) >= 2 and rng.random() < 0.6:
+            zeta = 10 ** (rng.uniform(-6, -3) if light else rng.uniform(-4, 0))
+            zeta = min(zeta, 0.999)
+            re, im = -zeta * mag, mag * math.sqrt(1 - zeta**2)
+            poles += [complex(re, im), complex(re, -im)]
+        else:
+            poles.append(complex(-mag))
+    a = np.zeros((n, n))
+    i = 0
+    while i < n:
+        lam = poles[i]
+        if lam.imag > 0:
+            a[i : i + 2, i : i + 2] = [[lam.real, lam.imag], [-lam.imag, lam.real]]
+            i += 2
+        else:
+            a[i, i] = lam.real
+            i += 1
+    q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    t = q @ np.diag(10 ** rng.uniform(-0.5, 0.5, n))
+    a = np.linalg.solve(t, a @ t)
+    m, p = (1, 1) if rng.random() < 0.7 else (int(rng.integers(1, 4)), int(rng.integers(1, 4)))
+    gain = 10 ** rng.uniform(-2, 3)
+    b = rng.normal(size=(n, m)) * gain
+    c = rng.normal(size=(p, n))
+    d = rng.normal(size=(p, m)) * (rng.random() < 0.3)
+    return a, b, c, d
+
+
+def _threads(count: int | None) -> Any:
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=count or (os.cpu_count() or 1), user_api="blas")
+
+
+def _best(fn: Callable[[], Any], repeats: int) -> float:
+    """Least CPU time (``time.process_time``) of ``repeats`` runs: on a shared machine the
+    wall time also counts the other jobs' turns."""
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t0)
+    return best
+
+
+def _count(order: int) -> int:
+    return 40 if order <= 20 else (6 if order <= 50 else (3 if order <= 100 else 2))
+
+
+def _systems(order: int, seed: int) -> list[tuple[np.ndarray, ...]]:
+    rng = np.random.default_rng([seed, order])
+    return [random_order(rng, order) for _ in range(_count(order))]
+
+
+def order_row(order: int, *, seed: int = 3, repeats: int = 5) -> dict[str, Any]:
+    """Mean time per system of hinf_norm and AB13DD at one order, both thread settings."""
+    systems = _systems(order, seed)
+    reps = repeats if order <= 50 else max(1, repeats // 2)
+    ours = [afc.hinf_norm(s)[0] for s in systems]
+    ref = [ab13dd(*s) for s in systems]
+    rel = np.abs(np.array(ours) - np.array(ref)) / np.array(ref)
+    row: dict[str, Any] = {"order": order, "count": len(systems)}
+    for label, count in (("single", 1), ("default", None)):
+        with _threads(count):
+            t_ours = _best(lambda: [afc.hinf_norm(s) for s in systems], reps) / len(systems)
+            t_ref = _best(lambda: [ab13dd(*s) for s in systems], reps) / len(systems)
+        row[f"t_ours_{label}"] = t_ours
+        row[f"t_ref_{label}"] = t_ref
+        row[f"ratio_{label}"] = t_ours / t_ref
+    row["median_rel"] = float(np.median(rel))
+    row["max_rel"] = float(rel.max())
+    row["ours_higher"] = bool(ours[int(np.argmax(rel))] >= ref[int(np.argmax(rel))])
+    return row
+
+
+STAGE_ORDERS = (4, 20, 200)
+
+
+def stages(order: int, *, seed: int = 3, repeats: int = 5) -> dict[str, float]:
+    """Mean CPU time per system [s] of the parts of one ``hinf_norm`` call at ``order``.
+
+    *set-up*: validation, balancing, components, Schur forms, poles
+    (:func:`afcsynth._norm_start.prepare`); *eigenbasis*: :class:`~afcsynth._norm_start.Modal`;
+    *start point*: the seeds, their modal σ_max, the Newton polish and σ_max on the
+    Schur form; *level test*: one Hamiltonian eigenvalue problem and its on-axis test;
+    *total*: the whole call, the rest being the stability test, the checks of the test
+    points and Python glue.
+    """
+    from afcsynth import _hamiltonian, _norm_start
+    from afcsynth import norms as nm
+
+    systems = _systems(order, seed)
+    reps = repeats if order <= 50 else 1
+    with _threads(1):
+        total = _best(lambda: [afc.hinf_norm(s) for s in systems], reps)
+        ref = _best(lambda: [ab13dd(*s) for s in systems], reps)
+        prep = _best(lambda: [_norm_start.prepare(*s) for s in systems], reps)
+        forms = [_norm_start.prepare(*s) for s in systems]
+        modal = _best(lambda: [_norm_start.Modal(q) for q in forms], reps)
+        modals = [_norm_start.Modal(q) for q in forms]
+        seeds = [nm._seed_frequencies(q) for q in forms]
+
+        def start() -> None:
+            for q, m, w in zip(forms, modals, seeds, strict=True):
+                nm._polished(q, m, w, m.sigma(w), nm._ZERO)
+
+        t_start = _best(start, reps)
+        levels = [(1.0 + 1e-8) * afc.hinf_norm(s)[0] for s in systems]
+        test = _best(
+            lambda: [_hamiltonian.crossings(q, g) for q, g in zip(forms, levels, strict=True)],
+            reps,
+        )
+    k = len(systems)
+    return {
+        "order": order,
+        "total": total / k,
+        "ab13dd": ref / k,
+        "setup": prep / k,
+        "modal": modal / k,
+        "start": t_start / k,
+        "level": test / k,
+    }
+
+
+def per_order(orders: tuple[int, ...] = ORDERS, *, seed: int = 3) -> list[dict[str, Any]]:
+    """:func:`order_row` for each order."""
+    return [order_row(n, seed=seed) for n in orders]
+
+
+def run(cases: int = 300, seed: int = 7) -> dict[str, Any]:
+    """The 300-system comparison (orders 1–10, SISO and MIMO) of ``benchmarks.run``."""
     rng = np.random.default_rng(seed)
     systems = [random_stable_ss(rng) for _ in range(cases)]
-    t0 = time.perf_counter()
     ours = [afc.hinf_norm(s)[0] for s in systems]
-    t_ours = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    ref = []
-    for a, b, c, d in systems:
-        n, m, p = a.shape[0], b.shape[1], c.shape[0]
-        out = slycot.ab13dd("C", "I", "N", "D", n, m, p, a, np.eye(n), b, c, d, tol=1e-10)
-        ref.append(out[0])
-    t_ref = time.perf_counter() - t0
+    ref = [ab13dd(*s) for s in systems]
+    with _threads(1):
+        t_ours = _best(lambda: [afc.hinf_norm(s) for s in systems], 3)
+        t_ref = _best(lambda: [ab13dd(*s) for s in systems], 3)
     rel = np.abs(np.array(ours) - np.array(ref)) / np.array(ref)
     worst = int(np.argmax(rel))
     # who is right on the worst case: σ_max at afcsynth's peak is an attained value, so a
     # larger afcsynth value proves AB13DD low (and vice versa via a dense grid)
-    a, b, c, d = systems[worst]
     val, peak = afc.hinf_norm(systems[worst])
     attained = float(afc.sigma_max(systems[worst], [peak])[0]) if np.isfinite(peak) else val
     grid = float(np.max(afc.sigma_max(systems[worst], np.geomspace(1e-4, 1e4, 200_000))))
@@ -46,3 +203,165 @@ def run(cases: int = 300, seed: int = 7) -> dict[str, Any]:
         "max_rel_diff": float(rel.max()),
         "median_rel_diff": float(np.median(rel)),
     }
+
+
+def _lines(
+    res: dict[str, Any], rows: list[dict[str, Any]], parts: list[dict[str, float]]
+) -> Iterator[str]:
+    yield "## H∞ norm: `afcsynth.hinf_norm` against SLICOT AB13DD (slycot)"
+    yield ""
+    yield (
+        f"{res['cases']} random stable systems (`reliability.generators.random_stable_ss`: "
+        "orders 1–10, SISO and MIMO), one BLAS thread, best of 3 passes: afcsynth "
+        f"{res['t_ours']:.3f} s, AB13DD {res['t_ref']:.3f} s — afcsynth takes "
+        f"{1 / res['ratio']:.2f}× AB13DD's time. Median relative difference "
+        f"{res['median_rel_diff']:.1e}; the largest, {res['max_rel_diff']:.1e}: afcsynth "
+        f"returns {res['worst_ours']:.10g}, attained (σ_max at its peak = "
+        f"{res['worst_attained']:.10g}, a 200 000-point grid gives {res['worst_grid']:.10g}), "
+        f"AB13DD {res['worst_ab13dd']:.10g}."
+    )
+    yield ""
+    yield (
+        "Per order (`benchmarks.norms_bench.random_order`: the same random systems for both "
+        "codes, a fifth of them lightly damped, ζ = 10⁻⁶…10⁻³, gains up to 10³; mean time "
+        "per system, best of 5 passes, 2 from order 100). *single*: BLAS limited to one "
+        "thread (threadpoolctl); *default*: the pools at one thread per core, afcsynth's "
+        "own rule inside its call. Ratio = afcsynth ÷ AB13DD (below 1: afcsynth faster)."
+    )
+    yield ""
+    yield (
+        "| order | systems | afcsynth [µs] | AB13DD [µs] | ratio | default: afcsynth [µs] | "
+        "AB13DD [µs] | ratio | median rel. diff | max rel. diff |"
+    )
+    yield "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+    for r in rows:
+        yield (
+            f"| {r['order']} | {r['count']} | {r['t_ours_single'] * 1e6:.0f} | "
+            f"{r['t_ref_single'] * 1e6:.0f} | {r['ratio_single']:.2f} | "
+            f"{r['t_ours_default'] * 1e6:.0f} | {r['t_ref_default'] * 1e6:.0f} | "
+            f"{r['ratio_default']:.2f} | {r['median_rel']:.1e} | {r['max_rel']:.1e} |"
+        )
+    yield ""
+    if not parts:
+        return
+    yield (
+        "Where the time goes (CPU µs per system, one thread, the same systems; "
+        "`benchmarks.norms_bench.stages`): *set-up* = balancing, components, Schur forms "
+        "and poles; *eigenbasis* = the eigenvectors of the quasi-triangular T; *start "
+        "point* = seeds, their modal σ_max, the Newton polish and σ_max on the Schur form; "
+        "*level test* = one Hamiltonian eigenvalue problem; *rest* = the stability test, "
+        "the test points the level test flags, validation and Python glue."
+    )
+    yield ""
+    yield "| order | AB13DD | afcsynth | set-up | eigenbasis | start point | level test | rest |"
+    yield "| --- | --- | --- | --- | --- | --- | --- | --- |"
+    for p in parts:
+        # the parts are timed separately: at 200 states their sum can exceed the call
+        rest = max(0.0, p["total"] - p["setup"] - p["modal"] - p["start"] - p["level"])
+        yield (
+            f"| {p['order']} | {p['ab13dd'] * 1e6:.0f} | {p['total'] * 1e6:.0f} | "
+            f"{p['setup'] * 1e6:.0f} | {p['modal'] * 1e6:.0f} | {p['start'] * 1e6:.0f} | "
+            f"{p['level'] * 1e6:.0f} | {rest * 1e6:.0f} |"
+        )
+    yield ""
+
+
+def section(
+    res: dict[str, Any],
+    rows: list[dict[str, Any]],
+    parts: list[dict[str, float]] | None = None,
+) -> list[str]:
+    """The section's lines between its markers: :func:`run`'s result, the
+    :func:`per_order` rows, the :func:`stages` breakdowns and :data:`NOTES`."""
+    return [BEGIN, "", *_lines(res, rows, parts or []), NOTES, "", END, ""]
+
+
+def splice(text: str, block: list[str]) -> str:
+    """``text`` with the block between the markers (or the old section) replaced."""
+    new = "\n".join(block)
+    if BEGIN in text and END in text:
+        head, rest = text.split(BEGIN, 1)
+        tail = rest.split(END, 1)[1].lstrip("\n")
+        return head + new + ("\n" + tail if tail else "")
+    title = "## H∞ norm: `afcsynth.hinf_norm` against SLICOT AB13DD (slycot)"
+    if title in text:
+        head, rest = text.split(title, 1)
+        nxt = rest.find("\n## ")
+        tail = rest[nxt + 1 :] if nxt >= 0 else ""
+        return head + new + ("\n" + tail if tail else "")
+    return text.rstrip("\n") + "\n\n" + new
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m benchmarks.norms_bench [--orders 1,2,4] [--print]``."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--orders", default=",".join(map(str, ORDERS)))
+    ap.add_argument("--print", action="store_true", help="print the rows, do not write")
+    ap.add_argument("--out", type=Path, default=DOC)
+    args = ap.parse_args(argv)
+    orders = tuple(int(x) for x in args.orders.split(","))
+    rows = []
+    for n in orders:
+        rows.append(order_row(n))
+        print({k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in rows[-1].items()})
+    if args.print:
+        return 0
+    parts = [stages(n) for n in STAGE_ORDERS]
+    for p in parts:
+        print({k: f"{v:.3g}" for k, v in p.items()})
+    res = run()
+    old = args.out.read_text() if args.out.exists() else ""
+    args.out.write_text(splice(old, section(res, rows, parts)))
+    print(f"wrote {args.out}")
+    return 0
+
+
+NOTES = (
+    "How it works (`afcsynth/norms.py`, `_norm_start.py`, `_hamiltonian.py`): the level-set "
+    "algorithm costs one Hamiltonian eigenvalue problem per iteration, so `hinf_norm` now "
+    "starts it at the peak itself — the seeds (DC, the pole frequencies, the resonances of "
+    "the least damped modes) are evaluated on all frequencies at once through one "
+    "eigen-decomposition of the quasi-triangular T, the best are moved to local maxima of "
+    "σ_max by Newton steps on dσ/dω (plain Python arithmetic up to 30 states for a vector "
+    "G, vectorised numpy above), and σ_max there is taken on the balanced Schur form, as "
+    "`sigma_max` computes it. The first level test at (1 + rtol)·γ then certifies on "
+    "almost every system (1.0–1.08 Hamiltonian eigenproblems per norm above, against "
+    "1.3–2.3 before, plus a Brent polish of the peak on every call). Every returned value is still "
+    "σ_max on the Schur form at the returned peak and every bound the Hamiltonian test's; "
+    "where the modal and the Schur-form σ_max differ by more than rtol/4 at the peak (a "
+    "poorly conditioned eigenbasis) the flagged test points are evaluated on the Schur "
+    "form and polished by Brent, as before. One state with a vector G or D = 0 is a closed "
+    "form (σ_max is monotone in ω²); D ≠ 0 uses the explicit Hamiltonian with R = DₛᵀDₛ − I "
+    "while σ_max(D) ≤ γ/2, the even pencil (3× dearer) only above.\n\n"
+    "Against the issue's targets: ahead of AB13DD from order 100 (at parity at 100, ahead "
+    "at 200, one thread; with the default threads AB13DD's own BLAS threads on this loaded "
+    "machine make it several times slower), within 2× at order 50 — **but not within 2× "
+    "below order 50**: from about 4× at order 20 to 17–29× at orders 2–4. At those sizes "
+    "AB13DD's whole run is one compiled call of 15–90 µs, while `hinf_norm` makes about "
+    "300 numpy/LAPACK calls at 1–2 µs each under this load (the table above: the start "
+    "point — for a MIMO G a handful of numpy Newton steps with batched SVDs, ~100 µs "
+    "each; for a vector G plain-Python steps — and the glue around the level test are the "
+    "largest parts, the set-up, the eigenbasis and the Hamiltonian itself a few tens of "
+    "µs each): no single part dominates, so only a compiled kernel (or a far smaller "
+    "pipeline for n ≤ 8) would close the gap. Order 1 is the closed form (~1.1×). Before "
+    "this work (the same systems, CPU time, one session): 57× at order 2, 31× at 4, 22× at "
+    "8, 7.0× at 20 and 1.7× at 100. The "
+    "slow test `tests/test_norms_performance.py::test_target_within_two_of_ab13dd_on_small_systems` "
+    "records it as open (xfail); `test_target_ahead_of_ab13dd_from_order_100` asserts "
+    "≤ 2× at 50, ≤ 1.1× at 100 and < 1× at 200.\n\n"
+    "Accuracy is unchanged: the values are those of the previous level-set iteration on "
+    "the Schur form (median difference below 1e−12, at most 2e−8 = 2·rtol, on 120 random "
+    "systems: `test_same_values_as_the_schur_form_iteration`), and each is attained "
+    "(σ_max at the returned peak reproduces it to 1e−12). The largest differences from "
+    "AB13DD in the per-order table (3.6e−8 to 7.3e−8 at orders 12–20, lightly damped "
+    "modes with gains near 10⁶) are AB13DD high: σ_max in 40-digit arithmetic (mpmath) "
+    "at the common peak frequency lies 4.5e−9, 1.9e−8 and 4.9e−9 from afcsynth's value "
+    "and 4.0e−8, 5.4e−8 and 4.8e−8 below AB13DD's (orders 12, 16, 20; measured "
+    "2026-12-15) — both within the conditioning of those responses, "
+    "ε‖A‖κ(V)/ζ ≈ 1e−8, and afcsynth the closer."
+)
+
+if __name__ == "__main__":
+    raise SystemExit(main())
