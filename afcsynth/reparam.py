@@ -97,13 +97,50 @@ def harmonic_row(gains: ArrayLike, basis: HarmonicBasis) -> NDArray[np.float64]:
     return readonly(row)
 
 
+def rounding_floor(
+    abc: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], w: float
+) -> float:
+    """First-order rounding error of C(jωI − A)⁻¹B computed in double precision.
+
+    With x = (jωI − A)⁻¹B and yᴴ = C(jωI − A)⁻¹, perturbations of A, B, C of relative size
+    u (the unit round-off) change the value by at most u(‖y‖‖A‖‖x‖ + ‖C‖‖x‖ + ‖y‖‖B‖) to
+    first order; the order n covers the accumulation of the solve. A computed gain below
+    this is indistinguishable from zero (a zero of P1 on the axis: Remark 3.1).
+
+    Parameters
+    ----------
+    abc : tuple of ndarray
+        (A, B, C) of the realisation the gain was computed from.
+    w : float
+        The frequency in rad/s.
+    """
+    a, b, c = abc
+    m = 1j * w * np.eye(a.shape[0]) - a
+    try:
+        x = np.linalg.solve(m, b)
+        y = np.linalg.solve(m.conj().T, c.conj().T)
+    except np.linalg.LinAlgError:  # jω is an eigenvalue: nothing is resolved there
+        return np.inf
+    nx, ny = float(np.linalg.norm(x)), float(np.linalg.norm(y))
+    size = a.shape[0] * float(np.finfo(float).eps)
+    return size * (ny * float(np.linalg.norm(a, 2)) * nx + float(np.linalg.norm(c)) * nx
+                   + ny * float(np.linalg.norm(b)))  # fmt: skip
+
+
 def _check_nonzero(
-    gains: NDArray[np.complex128], basis: HarmonicBasis, rtol: float, name: str, assumption: str
+    gains: NDArray[np.complex128],
+    basis: HarmonicBasis,
+    rtol: float,
+    name: str,
+    assumption: str,
+    abc: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
 ) -> None:
     mags = np.abs(gains)
     scale = float(mags.max()) if mags.size else 0.0
     for k, w, mag in zip(basis.orders, basis.frequencies, mags, strict=True):
-        if mag == 0.0 or mag <= rtol * scale:
+        # a gain far below the others may be the rounding residue of an exact zero
+        floor = rounding_floor(abc, w) if abc is not None and mag < 1e-6 * scale else 0.0
+        if mag == 0.0 or mag <= rtol * scale or mag <= floor:
             ratio = mag / scale if scale > 0 else 0.0
             keep = [h for h in basis.orders if h != k]
             remedy = (
@@ -114,7 +151,9 @@ def _check_nonzero(
             msg = (
                 f"Assumption {assumption} fails at harmonic {k} (ω = {w:.6g} rad/s): "
                 f"|{name}(jω_{k})| = {mag:.3e}, {ratio:.1e} times the largest harmonic gain "
-                f"(threshold {rtol:g}). Either {name} has a zero at or near s = ±jω_{k} or it "
+                f"(threshold {rtol:g}"
+                + (f"; rounding error of its evaluation ≈ {floor:.1e}" if mag <= floor else "")
+                + f"). Either {name} has a zero at or near s = ±jω_{k} or it "
                 "rolls off by more than that across the harmonic set; either way this "
                 f"harmonic cannot be produced at the output (Remark 3.1) and the {k}-th mode "
                 f"of (A_d, C_d) is unobservable in double precision. Either {remedy}, or "
@@ -318,7 +357,7 @@ def reparameterize(
     stable = plant.plant if isinstance(plant, StabilizedPlant) else plant
     stable.require_stable()
     p1 = readonly(stable.p1(basis.frequencies), complex)
-    _check_nonzero(p1, basis, a33_rtol, "P1", "A3.3")
+    _check_nonzero(p1, basis, a33_rtol, "P1", "A3.3", (stable.A, stable.B, stable.C))
     p2 = readonly(stable.p2(basis.frequencies), complex)
     return DisturbanceModel(stable, basis, p1, p2)
 

@@ -179,6 +179,14 @@ def test_det_m1_is_product_of_gains_3_17(
 # zero pair split over two sections of a quadruple pole (tests/test_realise.py)
 @example(tf=(np.array([-1.0, -1.0]), np.array([1.0, 2.0, 5.0])), k=1, period=1.0)
 @example(tf=(np.array([-1.0, -3.0, -2.0]), np.array([1.0, 6.0, 9.0, 4.0])), k=1, period=1.0)
+# an exact zero at ±jω_1 evaluated to 1.05e−10 of the largest gain (above the relative
+# threshold): reparameterize compares such a gain with its rounding error as well
+@example(
+    tf=(np.array([-1.0]), np.array([1.0, 61.05941995989552, 1774.2817764574029,
+        34699.80170558323, 481477.1662105037, 4325174.281855502, 22070077.952522423,
+        49299294.86558956])),
+    k=1, period=1.0,
+)  # fmt: skip
 def test_m1_is_singular_exactly_when_a_gain_vanishes(
     tf: tuple[np.ndarray, np.ndarray], k: int, period: float
 ) -> None:
