@@ -119,8 +119,12 @@ def test_seconds_and_milliseconds_on_the_converter_family_nominal() -> None:
         d = afc.synthesis.hinf(m, weight=weight, decay=2 * math.pi * 5 * unit)
         assert d.certified
         g.append(d.certificate.gamma)
-    assert abs(g[0] - g[1]) / g[0] < 1e-6  # 0.1603326, 3.5e−16 apart in one run
-    assert g[0] == pytest.approx(0.1603326, rel=1e-5)
+        if unit == 1.0:  # the bound is the gain's own ‖W K_L‖∞ backed off, nothing looser
+            true = _independent(d, weight)
+            assert g[0] == pytest.approx(true * 1.01, rel=1e-9)
+            assert weighted_floor(m, weight_matrices(weight)) <= true < 0.17
+    # 0.160214–0.160333 across hinf_norm versions (the descent is local); 3.5e−16 apart here
+    assert abs(g[0] - g[1]) / g[0] < 1e-6
 
 
 def test_seconds_and_milliseconds_give_the_same_weighted_bound_on_example_4_3() -> None:
