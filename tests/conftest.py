@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
+from hypothesis import settings
 
 import afcsynth as afc
 
@@ -11,6 +14,13 @@ P1_NMP = ([1.0, 2.0, -24.0], [1.0, 9.0, 26.0, 24.0])
 P2_NMP = ([1.0, 0.0, -1.0], [1.0, 9.0, 26.0, 24.0])
 TRAPEZOID = afc.PiecewiseLinearSignal([0.0, 2.5, 7.5, 10.0], [0.0, 2.0, 2.0, 0.0])  # (3.39)
 TRIANGLE = afc.PiecewiseLinearSignal([0.0, 5.0, 10.0], [-3.0, 3.0, -3.0])  # (3.40)
+
+# CI (.ci/run sets AFCSYNTH_CI) draws the property tests' examples from a fixed sequence, so
+# its verdict is reproducible; a local run explores new examples every time, and what it
+# finds is pinned as an @example next to the test (tests/test_reparam.py has three).
+settings.register_profile("ci", derandomize=True)
+if os.environ.get("AFCSYNTH_CI"):
+    settings.load_profile("ci")
 
 
 @pytest.fixture
