@@ -102,9 +102,9 @@ def test_monte_carlo_targets() -> None:
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="issue 18: not measurable in session 5: at load 7-10 the session's processes share "
-    "one autogroup slice of the 2 cores (2 workers 0.81x in-process, 0.96x 1 worker; workers' "
-    "CPU per member 157-173 us against 153 in-process); re-measure idle, then drop this mark",
+    reason="issue 18 open: idle (session 5, 02:08) 2 workers were 1.55-1.62x in-process and "
+    "1.66-1.78x one worker; the cores are full and the client/scheduler's ~18 us per member "
+    "(12 % of a member's cost) runs on them too",
     strict=False,
 )
 def test_monte_carlo_cluster_scaling_target() -> None:
