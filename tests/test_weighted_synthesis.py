@@ -224,7 +224,7 @@ def _poles_by_hand(m: afc.DisturbanceModel, gain: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def free_43() -> afc.synthesis.GainDesign:
-    """The unconstrained weighted design of Example 4.3 (γ = 0.48590, max |λ| = 1.532)."""
+    """The unconstrained weighted design of Example 4.3 (γ = 0.48603, max |λ| = 1.53)."""
     return afc.synthesis.hinf(afc.load_spec("4.3").model(), weight=W43, decay=0.05)
 
 
@@ -240,7 +240,11 @@ def test_pole_radius_with_a_weight_keeps_the_poles_and_only_raises_the_bound(
     assert afc.verify_certificate(cert).success
     poles = _poles_by_hand(m, d.L)
     assert np.max(np.abs(poles)) < radius and np.max(poles.real) < -0.05
-    assert cert.gamma >= free_43.certificate.gamma  # 0.48590 (r = 2), 0.63580 (r = 1.5)
+    # the descent is local: an active radius costs (0.6358 at r = 1.5), an inactive one can
+    # end a hair below the unconstrained run (0.48579 against 0.48603 at r = 2)
+    assert cert.gamma >= free_43.certificate.gamma * (1 - 1e-3)
+    if radius == 1.5:
+        assert cert.gamma > 1.2 * free_43.certificate.gamma
     assert cert.gamma == pytest.approx(1.01 * _independent(d, W43), rel=1e-9)
     # the claim is re-checked by the verifier: the same certificate claiming a radius
     # below the fastest pole fails
@@ -266,7 +270,7 @@ def test_gain_bound_with_a_weight(free_43: afc.synthesis.GainDesign) -> None:
     assert np.linalg.norm(free_43.L) > 2.0  # 3.83
     d = afc.synthesis.hinf(free_43.model, weight=W43, decay=0.05, gain_bound=0.5)
     assert d.certified and np.linalg.norm(d.L) < 0.5
-    assert d.certificate.gamma >= free_43.certificate.gamma  # 0.48650
+    assert d.certificate.gamma >= free_43.certificate.gamma * (1 - 1e-3)  # 0.48591: local
 
 
 def test_a_radius_no_start_meets_is_refused_with_the_reason(

@@ -190,8 +190,12 @@ def _analysis(
 ) -> dict[str, NDArray[np.float64]] | None:
     """Centred Lyapunov matrices proving every claim of the fixed scaled gain L', or None.
 
-    One SDP maximising the common margin t of P ⪰ tI (P ⪯ P_BOUND·I) and LMI ⪯ −tI for
-    every matrix: ``P`` (cascade BRL at ``level``), ``P_d`` (decay α'), ``P_disk`` and
+    One SDP maximising the sum of the margins t_i of P_i ⪰ t_iI (P_i ⪯ P_BOUND·I) and
+    LMI_i ⪯ −t_iI, one margin per matrix (the problems are independent: a common margin let
+    the tightest one — the decay LMI of a gain that just meets α — pin every other matrix
+    to the edge, and the descent with a decay crawled: 14.2 → 11.3 in 12 rounds on the
+    grid converter at α = 3.14 rad/s, against 14.2 → 3.76 with one margin each). The
+    matrices: ``P`` (cascade BRL at ``level``), ``P_d`` (decay α'), ``P_disk`` and
     ``P_sector`` (regions), ``P_n`` (noise cascade). A centred P leaves the gain step
     room: the stabilising Riccati solution (an edge of the feasible set) or the mean of
     the two extreme ones let the descent gain only ~0.1 % a round on the grid
@@ -199,39 +203,40 @@ def _analysis(
     unique: hence the canonical data (module docstring).
     """
     n = cd.n
-    t = cp.Variable()
-    cons: list[Any] = [t >= STRICTNESS]
+    cons: list[Any] = []
     found: dict[str, Any] = {}
+    margins: list[Any] = []
 
-    def lyap(name: str, size: int) -> Any:
-        p = cp.Variable((size, size), symmetric=True)
+    def lyap(name: str, size: int) -> tuple[Any, Any]:
+        p, t = cp.Variable((size, size), symmetric=True), cp.Variable()
         found[name] = p
-        cons.extend([p >> t * np.eye(size), p << P_BOUND * np.eye(size)])
-        return p
+        margins.append(t)
+        cons.extend([t >= STRICTNESS, p >> t * np.eye(size), p << P_BOUND * np.eye(size)])
+        return p, t
 
-    def negdef(m: Any) -> None:
+    def negdef(m: Any, t: Any) -> None:
         cons.append(m << -t * np.eye(m.shape[0]))
 
     a_cl, b_cl, c_cl = cd.matrices(gain)
-    p = lyap("P", n + cd.m)
-    negdef(_cascade_brl(p @ a_cl, p @ b_cl, c_cl, level))
+    p, tp = lyap("P", n + cd.m)
+    negdef(_cascade_brl(p @ a_cl, p @ b_cl, c_cl, level), tp)
     a_l = cd.a - gain @ cd.c
     if alpha > 0:
-        pd = lyap("P_d", n)
-        negdef(_sym(a_l.T @ pd + pd @ a_l + 2 * alpha * pd))
+        pd, td = lyap("P_d", n)
+        negdef(_sym(a_l.T @ pd + pd @ a_l + 2 * alpha * pd), td)
     if ex.radius is not None:
-        pr = lyap("P_disk", n)
-        cons.extend(region_lmis(pr, pr @ a_l, ex.radius, None, t))
+        pr, tr = lyap("P_disk", n)
+        cons.extend(region_lmis(pr, pr @ a_l, ex.radius, None, tr))
     if ex.damping is not None:
-        ps = lyap("P_sector", n)
-        cons.extend(region_lmis(ps, ps @ a_l, None, ex.damping, t))
+        ps, ts = lyap("P_sector", n)
+        cons.extend(region_lmis(ps, ps @ a_l, None, ex.damping, ts))
     if ex.noise is not None:
         wn, eta = ex.noise
         a0n, en, cn = _series(cd, wn, gain)
         an = a0n - en @ gain @ np.hstack([cd.c, np.zeros((1, wn[0].shape[0]))])
-        pn = lyap("P_n", n + wn[0].shape[0])
-        negdef(_cascade_brl(pn @ an, pn @ en @ gain, cn, eta))
-    out = clarabel_solve(cp.Problem(cp.Maximize(t), cons))
+        pn, tn = lyap("P_n", n + wn[0].shape[0])
+        negdef(_cascade_brl(pn @ an, pn @ en @ gain, cn, eta), tn)
+    out = clarabel_solve(cp.Problem(cp.Maximize(sum(margins)), cons))
     if not out.success or any(v.value is None for v in found.values()):
         return None
     return {k: np.asarray(_sym(v.value)) for k, v in found.items()}
