@@ -109,14 +109,26 @@ def test_design_family_options_and_refusals(
     assert "--weight-order" in capsys.readouterr().err
 
 
-def test_montecarlo_refuses_a_sampled_spec_in_one_line(
+def test_montecarlo_on_a_sampled_spec_is_the_sampled_verify(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     fake = tmp_path / "d.json"
     fake.write_text("{}")
+    # the sampled spec goes to the sampled verifier, which reads the design file strictly
     assert main(["study", "montecarlo", "hdd_sampled", "--design", str(fake)]) == 2
     err = capsys.readouterr().err.strip()
-    assert "sampled-data design" in err and len(err.splitlines()) == 1
+    assert "afcsynth: error:" in err and len(err.splitlines()) == 1
+    assert main(["design", "hdd_sampled", "--method", "hinf", "--out", str(fake)]) == 0
+    capsys.readouterr()
+    args = ["--design", str(fake), "--samples", "2", "--seed", "3", "--json"]
+    assert main(["study", "montecarlo", "hdd_sampled", *args]) == 0
+    study = json.loads(capsys.readouterr().out)
+    assert main(["verify", "hdd_sampled", *args]) == 0
+    assert json.loads(capsys.readouterr().out) == study  # the same campaign, member for member
+    assert study["kind"] == "afcsynth-sampled-verify" and study["all_converged"]
+    # a discrete design with a continuous spec is refused, naming the file
+    assert main(["study", "montecarlo", "4.3", "--design", str(fake)]) == 2
+    assert "[sampling]" in capsys.readouterr().err
 
 
 @pytest.mark.slow

@@ -116,20 +116,21 @@ def _cmd_tradeoff(args: argparse.Namespace) -> int:
 
 
 def _cmd_montecarlo(args: argparse.Namespace) -> int:
-    from afcsynth.cli.verify import _cmd_verify
+    from afcsynth.cli.verify import _cmd_sampled, _cmd_verify
     from afcsynth.discrete.verify import is_discrete_document
     from afcsynth.spec import load_spec
 
-    sampled = load_spec(args.spec).sampling is not None
-    if sampled or is_discrete_document(files.read_text(args.design)):
-        raise SpecError(
-            "study montecarlo simulates the continuous loop of eq. (4.36); a sampled-data "
-            "design (a spec with [sampling]) has no Monte Carlo yet: check it with 'afcsynth "
-            "certify DESIGN --spec SPEC' and 'afcsynth simulate'",
-            "sampling" if sampled else str(args.design),
-        )
+    problem = load_spec(args.spec)
     args.family = None
     args.scheduler = None
+    if problem.sampling is not None:  # the sampled loop on sampled members (as verify does)
+        return _cmd_sampled(args, problem)
+    if is_discrete_document(files.read_text(args.design)):
+        raise SpecError(
+            "a sampled-data design needs its spec's [sampling] table; give the spec it was "
+            "designed from",
+            str(args.design),
+        )
     return _cmd_verify(args)
 
 
