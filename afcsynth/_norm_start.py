@@ -31,7 +31,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.linalg import lapack
 
-from afcsynth.lti._triangular import QuasiTriangular, _block_roots, _quasi_blocks
+from afcsynth.lti._triangular import QuasiTriangular
 
 __all__ = ["Modal", "first_order", "lean_abcd", "prepare"]
 
@@ -178,41 +178,9 @@ def prepare(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> Quasi
     comps = _components(a != 0)
     if comps is None:
         comps = _triangular._topological_components(a)
-    n = a.shape[0]
-    if len(comps) == 1:
-        t = a.copy()
-        q = np.eye(n)
-    else:
-        perm = np.concatenate(comps)
-        t = a[np.ix_(perm, perm)]
-        q = np.eye(n)[:, perm]
-    blocks: list[tuple[int, int]] = []
-    start = 0
-    for comp in comps:
-        size = comp.size
-        stop = start + size
-        if size <= 2:
-            blocks.append((start, size))
-        else:
-            tb, zb = _schur(t[start:stop, start:stop])
-            if len(comps) == 1:
-                t, q = tb, zb
-            else:
-                t[start:stop, stop:] = zb.T @ t[start:stop, stop:]
-                t[:start, start:stop] = t[:start, start:stop] @ zb
-                t[start:stop, start:stop] = tb
-                q[:, start:stop] = q[:, start:stop] @ zb
-            blocks.extend(_quasi_blocks(tb, start))
-        start = stop
-    poles = np.empty(n, dtype=complex)
-    diag = np.diagonal(t)
-    for begin, size in blocks:
-        if size == 1:
-            poles[begin] = diag[begin]
-        else:
-            poles[begin], poles[begin + 1] = _block_roots(t[begin : begin + 2, begin : begin + 2])
+    t, q, blocks, poles = _triangular._quasi_triangular(a, comps, _schur)
     return QuasiTriangular(
-        a=a, b=b, c=c, d=d, t=t, zb=q.T @ b, cz=c @ q, blocks=tuple(blocks), poles=poles
+        a=a, b=b, c=c, d=d, t=t, zb=q.T @ b, cz=c @ q, blocks=blocks, poles=poles
     )
 
 
@@ -396,18 +364,9 @@ class Modal:
         return np.array(out_w), np.sqrt(np.maximum(np.array(out_f), 0.0)), True
 
     def _polish_numpy(self, w: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
-        """Local maxima of σ_max near the positive finite frequencies ``w``.
-
-        Safeguarded Newton steps on dF/dω = 0, F = σ_max² (the second derivative exact
-        for a vector G, else a secant of the exact slopes, a forward difference at the
-        start); a step is kept only if F increases, otherwise it is halved. A
-        candidate stops when its step falls below 1e−12 ω, or 1e−9 of its distance to
-        the nearest pole if smaller (the location matters to callers that refine
-        frequency grids at the peak, the value is then exact to rounding), when it runs towards
-        DC or infinity (below 0.1 of the smallest or above 10 times the largest pole
-        modulus, where σ_max is monotone but for cancellations; the level-set test
-        catches those) or when it is below a quarter of the best. Returns the
-        frequencies, their (modal) σ_max and whether every candidate stopped.
+        """:meth:`polish` vectorised over the candidates (the same safeguarded Newton steps
+        and stopping rules, except that a candidate is dropped below a quarter of the best);
+        returns the frequencies, their (modal) σ_max and whether every candidate stopped.
         """
         w = np.asarray(w, dtype=float).copy()
         k = w.size

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -150,20 +151,30 @@ def _block_roots(blk: FloatArray) -> tuple[complex, complex]:
     return complex(big, 0.0), complex(small, 0.0)
 
 
+def _real_schur(block: FloatArray) -> tuple[FloatArray, FloatArray]:
+    tb, zb = scipy.linalg.schur(block, output="real")
+    return np.asarray(tb, dtype=float), np.asarray(zb, dtype=float)
+
+
 def _quasi_triangular(
     a: FloatArray,
+    comps: list[npt.NDArray[np.intp]] | None = None,
+    schur: Any = _real_schur,
 ) -> tuple[FloatArray, FloatArray, tuple[tuple[int, int], ...], ComplexArray]:
     """Orthogonal ``q`` and quasi-triangular ``t = q^T a q`` with its blocks.
 
     ``a`` is first permuted to block upper triangular form along the
-    strongly connected components of its sparsity graph.  Components of size
+    strongly connected components of its sparsity graph (``comps``, in
+    topological order, if the caller has them).  Components of size
     one or two are kept untouched (exact data, in particular the exact trace
-    of a 2x2 mode); larger ones are reduced to real Schur form.  Returns
+    of a 2x2 mode); larger ones are reduced to real Schur form by ``schur``
+    (block -> (T, Z)).  Returns
     ``(t, q, blocks, poles)`` where ``blocks`` lists the 1x1/2x2 diagonal
     blocks as ``(start, size)`` and ``poles`` the eigenvalues in that order.
     """
     n = a.shape[0]
-    comps = _topological_components(a)
+    if comps is None:
+        comps = _topological_components(a)
     perm = np.concatenate(comps)
     t = a[np.ix_(perm, perm)].copy()
     q = np.eye(n)[:, perm]
@@ -175,13 +186,12 @@ def _quasi_triangular(
         if size <= 2:
             blocks.append((start, size))
         else:
-            tb, zb = scipy.linalg.schur(t[start:stop, start:stop], output="real")
-            zb = np.asarray(zb, dtype=float)
+            tb, zb = schur(t[start:stop, start:stop])
             t[start:stop, stop:] = zb.T @ t[start:stop, stop:]
             t[:start, start:stop] = t[:start, start:stop] @ zb
             t[start:stop, start:stop] = tb
             q[:, start:stop] = q[:, start:stop] @ zb
-            blocks.extend(_quasi_blocks(np.asarray(tb, dtype=float), start))
+            blocks.extend(_quasi_blocks(tb, start))
         start = stop
     poles = np.empty(n, dtype=complex)
     for begin, size in blocks:
