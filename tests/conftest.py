@@ -31,3 +31,17 @@ def nmp_plant() -> afc.Plant:
 @pytest.fixture
 def nmp_plant_p2() -> afc.Plant:
     return afc.Plant.from_tf(P1_NMP, P2_NMP)
+
+
+@pytest.fixture(scope="session")
+def hdd() -> tuple[afc.Problem, object]:
+    """hdd_sampled's problem and its discrete ``dhinf`` design at β = 40 (T_s = 37.9 µs,
+    τ = 10 µs): shared by the sampled-data source and verification tests."""
+    from afcsynth.discrete import dhinf, discretize
+
+    problem = afc.load_spec("hdd_sampled")
+    smp = problem.sampling
+    assert smp is not None
+    model = discretize(problem.stable_plant, problem.basis, sample_time=smp.period,
+                       delay=smp.delay, form=smp.form)  # fmt: skip
+    return problem, dhinf(model, beta=40.0)

@@ -19,7 +19,6 @@ import pytest
 import afcsynth as afc
 from afcsynth.discrete import (
     DiscreteCertificate,
-    discretize,
     sample_plant,
     verify_discrete_certificate,
     verify_discrete_file,
@@ -75,18 +74,6 @@ def test_sampled_response_of_the_description_matches_the_residue_closed_form() -
                                       orders=basis.orders)  # fmt: skip
         mine = sample_plant(plant, sample_time=0.1, delay=tau).response(z)
         assert np.max(np.abs(got.values - mine) / np.abs(mine)) < 1e-11, tau
-
-
-@pytest.fixture(scope="module")
-def hdd() -> Any:
-    from afcsynth.discrete import dhinf
-
-    problem = afc.load_spec("hdd_sampled")
-    smp = problem.sampling
-    assert smp is not None
-    model = discretize(problem.stable_plant, problem.basis, sample_time=smp.period,
-                       delay=smp.delay, form=smp.form)  # fmt: skip
-    return problem, dhinf(model, beta=40.0)
 
 
 def test_hdd_claim_is_about_the_plant_as_given(hdd: Any) -> None:

@@ -26,18 +26,6 @@ from afcsynth.robust.verify_sampled import verify_sampled
 REPO = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture(scope="module")
-def hdd() -> Any:
-    from afcsynth.discrete import dhinf
-
-    problem = afc.load_spec("hdd_sampled")
-    smp = problem.sampling
-    assert smp is not None
-    model = discretize(problem.stable_plant, problem.basis, sample_time=smp.period,
-                       delay=smp.delay, form=smp.form)  # fmt: skip
-    return problem, dhinf(model, beta=40.0)
-
-
 def _bad(problem: Any) -> Siso:
     """Δ = −2P1: the member plant is −P1 and Δ̄K_L = −2 at every harmonic."""
     pl = problem.stable_plant

@@ -157,7 +157,7 @@ class SampleResult:
         return self.verdict is Verdict.CONVERGED
 
 
-_FLOAT_COLUMNS = (
+FLOAT_COLUMNS = (
     "size",
     "delta_norm",
     "abscissa",
@@ -167,6 +167,8 @@ _FLOAT_COLUMNS = (
     "rms_tail",
     "baseline_tail",
 )
+"""The float columns of a :class:`SampleTable`, ``baseline_tail`` last (filled in after the
+chunks are evaluated; :mod:`afcsynth.robust.wire` sends the others)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,7 +219,7 @@ class SampleTable:
         n = len(self.names)
         if len(self.baseline_tail) == 0 and n:
             object.__setattr__(self, "baseline_tail", readonly(np.full(n, np.nan)))
-        for name in ("kinds", "verdicts", "deltas", "orders", *_FLOAT_COLUMNS):
+        for name in ("kinds", "verdicts", "deltas", "orders", *FLOAT_COLUMNS):
             if len(getattr(self, name)) != n:
                 raise DimensionError(f"column {name} has {len(getattr(self, name))} rows, not {n}.")
 
@@ -283,11 +285,11 @@ class SampleTable:
         """
         if not parts:
             empty: dict[str, Any] = {k: () for k in ("names", "kinds", "orders", "verdicts")}
-            return cls.build(deltas=(), **empty, **{k: () for k in _FLOAT_COLUMNS})
+            return cls.build(deltas=(), **empty, **{k: () for k in FLOAT_COLUMNS})
         cols: dict[str, Any] = {}
         for key in ("names", "kinds", "verdicts", "deltas"):
             cols[key] = tuple(x for p in parts for x in getattr(p, key))
-        for key in ("orders", *_FLOAT_COLUMNS):
+        for key in ("orders", *FLOAT_COLUMNS):
             cols[key] = np.concatenate([getattr(p, key) for p in parts])
         return cls.build(**cols)
 

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from afcsynth.robust.siso import Siso
-from afcsynth.robust.verdict import SampleTable
+from afcsynth.robust.verdict import FLOAT_COLUMNS, SampleTable
 
 __all__ = [
     "PackedMembers",
@@ -46,16 +46,9 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-ROW_COLUMNS = (
-    "size",
-    "delta_norm",
-    "abscissa",
-    "margin",
-    "small_gain",
-    "rms_head",
-    "rms_tail",
-)
-"""The float columns of a packed row block, in the order of its rows."""
+ROW_COLUMNS = FLOAT_COLUMNS[:-1]
+"""The float columns of a packed row block, in the order of its rows (the table's, without
+``baseline_tail``)."""
 
 
 @dataclass(frozen=True)
