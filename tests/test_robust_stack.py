@@ -205,12 +205,17 @@ def test_batched_verdicts_equal_the_per_member_path(problem, data) -> None:
 
 
 def test_batched_path_is_faster_than_the_per_member_path(data) -> None:
+    from afcsynth._threads import blas_threads
+
     rng = np.random.default_rng(11)
     specs = random_deltas(rng, 100, band=(0.05, 50.0))
-    t0 = time.process_time()
-    evaluate_chunk(data, specs)
-    batched = time.process_time() - t0
-    t0 = time.process_time()
-    _per_member(data, specs[:20])
-    per_member = (time.process_time() - t0) * 5
+    # BLAS pinned as verify_robustness pins it (run_chunks): CPU time, which this compares,
+    # otherwise counts the spinning of idle BLAS threads (0.03-0.8 s for the same call)
+    with blas_threads(1):
+        t0 = time.process_time()
+        evaluate_chunk(data, specs)
+        batched = time.process_time() - t0
+        t0 = time.process_time()
+        _per_member(data, specs[:20])
+        per_member = (time.process_time() - t0) * 5
     assert per_member / batched > 3.0, (per_member, batched)
