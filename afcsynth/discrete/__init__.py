@@ -10,7 +10,9 @@ Data flow, in module order::
     riccati      riccati_infimum, riccati_gain: discrete H∞ by DAREs (no SDP), certificate P
     weighted     prove_weighted: ‖W K_L‖∞ on the unit circle for a discrete weight W(z)
     result       DiscreteGainDesign (to_json / from_json)
-    certificate  DiscreteCertificate, verify_discrete_certificate (no solver)
+    certificate  verify_discrete_certificate (no solver): every stored claim re-proved
+    certificate_data  DiscreteCertificate with its optional WeightedClaim and DiskClaim
+    proofs       the rigorous LMIs: BRL, weighted cascade, disk (rounding-aware Cholesky)
     bounds       rigorous matrix exponential and P̄1(e^{jω_kT_s}) enclosures
     observer     controller_matrices(design): the implementable e → u recursion
 
@@ -23,7 +25,12 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from afcsynth.discrete.certificate import DiscreteCertificate, verify_discrete_certificate
+from afcsynth.discrete.certificate import (
+    DiscreteCertificate,
+    DiskClaim,
+    WeightedClaim,
+    verify_discrete_certificate,
+)
 from afcsynth.discrete.model import FORMS, DiscreteModel, discretize
 from afcsynth.discrete.observer import controller_matrices, controller_state_space
 from afcsynth.discrete.result import DISCRETE_DESIGN_KIND, DiscreteGainDesign
@@ -55,8 +62,10 @@ __all__ = [
     "DiscreteCertificate",
     "DiscreteGainDesign",
     "DiscreteModel",
+    "DiskClaim",
     "NyquistWarning",
     "SampledPlant",
+    "WeightedClaim",
     "WeightedDiscreteProof",
     "check_nyquist",
     "controller_matrices",

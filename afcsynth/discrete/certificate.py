@@ -16,14 +16,21 @@ verifier (:func:`verify_discrete_certificate`) trusts none of the synthesis:
    entrywise bound on every rounding and data error.
 3. Cross-checks in floating point: the spectral radius of A_z − LC_z is below ρ, and
    ‖K_L‖∞ from :func:`afcsynth.norms_discrete.hinf_norm_discrete` is below γ.
+3a. The optional claims (:mod:`afcsynth.discrete.certificate_data`), each proved the same
+   way from the same enclosure of C_z (:mod:`afcsynth.discrete.proofs`): the weighted
+   claim ‖W K_L‖∞ < γ_W (P_W ≻ 0 and the BRL of the K_L–W cascade at ρ = 1; W's dt
+   must be T_s; cross-check: the cascade's norm below γ_W) and the disk claim (P_disk ≻ 0
+   and the LMI-region condition of |z − c| < r; cross-check: every pole within r of c).
+   A failing claim fails the certificate, with its reason.
 
 4. The plant as the user described it (``source``: tf, zpk, modes, ss, loop — stored
    with the certificate, or given by ``certify --spec``): P̄1(z_k) is evaluated from those
    numbers by a second route (:mod:`afcsynth.discrete.source_response`: mpmath
    realisation and matrix exponential, two precisions), and the LMI of step 2 is proved
    again with the data error of C_z widened by |P̄1,user(z_k) − p̂_k| + the estimate of
-   the mpmath error. When it holds, the claim is about the user's plant; otherwise it is
-   about the stored realisation only, and the report says by how much the two differ.
+   the mpmath error (and so are the weighted and disk LMIs). When it holds, the claim is
+   about the user's plant; otherwise it is about the stored realisation only, and the
+   report says by how much the two differ.
 
 The ``controller`` block of a design file is arithmetic on the same data and is compared
 with its recomputation, not proved.
@@ -31,32 +38,26 @@ with its recomputation, not proved.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from afcsynth._checks import as_matrix, readonly
-from afcsynth._rigorous import (
-    DOUBLE,
-    EXTENDED,
-    HAS_EXTENDED,
-    PDProof,
-    U,
-    absf,
-    accurate_matvec,
-    gam,
-    prove_pd,
-    scaled,
-)
+from afcsynth._checks import as_matrix
+from afcsynth._rigorous import PDProof, U
 from afcsynth.certificate.report import CertificateReport, FailureCode, invalid, refused
+from afcsynth.discrete.certificate_data import (
+    DISCRETE_CERTIFICATE_KIND,
+    DiscreteCertificate,
+    DiskClaim,
+    WeightedClaim,
+    form_name,
+)
+from afcsynth.discrete.proofs import ARITHMETICS, brl_lmi, check_disk, check_weighted, prove
 from afcsynth.errors import AfcsynthError, RangeError
 from afcsynth.harmonics import HarmonicBasis
 from afcsynth.lti.source import PlantSource
@@ -66,182 +67,10 @@ __all__ = [
     "DISCRETE_CERTIFICATE_KIND",
     "DiscreteCertificate",
     "DiscreteCertificateReport",
+    "DiskClaim",
+    "WeightedClaim",
     "verify_discrete_certificate",
 ]
-
-DISCRETE_CERTIFICATE_KIND = "afcsynth-discrete-certificate"
-
-_FIELDS = ("A", "B", "C", "D", "period", "harmonics", "dc", "sample_time", "delay", "form",
-           "L", "P", "gamma", "radius", "method")  # fmt: skip
-
-
-@dataclass(frozen=True, eq=False)
-class DiscreteCertificate:
-    """The data that proves the discrete claim (module docstring).
-
-    Attributes
-    ----------
-    A, B, C : ndarray
-        The continuous plant's state space (n×n, n×1, 1×n).
-    D : float
-        Its feedthrough.
-    period : float
-        T of the harmonic basis.
-    harmonics : tuple of int
-        The harmonic set.
-    dc : bool
-        Whether the DC term is modelled.
-    sample_time, delay : float
-        T_s and τ in seconds.
-    form : str
-        ``"predictor"`` or ``"current"``.
-    L : ndarray
-        The predictor gain (n_d×1).
-    P : ndarray
-        The Lyapunov matrix (exactly symmetric).
-    gamma : float
-        The claimed bound on ‖K_L‖∞ (unit circle).
-    radius : float
-        The claimed bound ρ on the spectral radius of A_z − LC_z.
-    method : str
-        The producing method.
-    sha256 : str or None
-        Content hash (set by :meth:`to_dict`, checked when present).
-    source : PlantSource or None
-        The plant's u → y path as the user described it (None in files written before it
-        was stored: the claim is then about the realisation unless a spec supplies it).
-    """
-
-    A: NDArray[np.float64]
-    B: NDArray[np.float64]
-    C: NDArray[np.float64]
-    D: float
-    period: float
-    harmonics: tuple[int, ...]
-    dc: bool
-    sample_time: float
-    delay: float
-    form: str
-    L: NDArray[np.float64]
-    P: NDArray[np.float64]
-    gamma: float
-    radius: float
-    method: str = "hinf"
-    sha256: str | None = None
-    source: PlantSource | None = None
-
-    @classmethod
-    def for_model(
-        cls, model: Any, L: ArrayLike, *, P: ArrayLike, gamma: float, radius: float
-    ) -> DiscreteCertificate:
-        """The certificate of gain ``L`` on a :class:`~afcsynth.discrete.DiscreteModel`.
-
-        Parameters
-        ----------
-        model : DiscreteModel
-            The sampled model.
-        L : array_like
-            The predictor gain.
-        P : array_like
-            The Lyapunov matrix (symmetrised here).
-        gamma : float
-            The bound γ.
-        radius : float
-            The decay radius ρ.
-        """
-        pl, b = model.plant, model.basis
-        p = np.asarray(P, dtype=float)
-        source = getattr(pl, "source", None)
-        return cls(
-            readonly(pl.A), readonly(pl.B), readonly(pl.C), float(pl.D), b.period, b.harmonics,
-            b.dc, model.sample_time, model.delay, model.form,
-            readonly(np.asarray(L, dtype=float).reshape(-1, 1)), readonly((p + p.T) / 2),
-            float(gamma), float(radius),
-            source=source if isinstance(source, PlantSource) else None,
-        )  # fmt: skip
-
-    def _content(self) -> dict[str, Any]:
-        extra = {} if self.source is None else {"source": self.source.to_dict()}
-        return {
-            "A": self.A.tolist(), "B": self.B[:, 0].tolist(), "C": self.C[0].tolist(),
-            "D": self.D, "period": self.period, "harmonics": list(self.harmonics),
-            "dc": self.dc, "sample_time": self.sample_time, "delay": self.delay,
-            "form": self.form, "L": self.L[:, 0].tolist(), "P": self.P.tolist(),
-            "gamma": self.gamma, "radius": self.radius, "method": self.method, **extra,
-        }  # fmt: skip
-
-    def content_hash(self) -> str:
-        """SHA-256 of the canonical JSON of the content (floats exact)."""
-        text = json.dumps(self._content(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form with ``kind`` and the content hash."""
-        return {"kind": DISCRETE_CERTIFICATE_KIND, **self._content(), "sha256": self.content_hash()}
-
-    @classmethod
-    def from_dict(cls, doc: Mapping[str, Any]) -> DiscreteCertificate:
-        """Read :meth:`to_dict` back (the hash is kept for the check, not verified here).
-
-        Parameters
-        ----------
-        doc : mapping
-            The dictionary.
-        """
-        missing = [k for k in _FIELDS if k not in doc]
-        if missing:
-            raise KeyError(f"discrete certificate lacks {missing}")
-        a = np.asarray(doc["A"], dtype=float)
-        n = a.shape[0] if a.size else 0
-        return cls(
-            readonly(a.reshape(n, n)), readonly(np.asarray(doc["B"], float).reshape(n, 1)),
-            readonly(np.asarray(doc["C"], float).reshape(1, n)), float(doc["D"]),
-            float(doc["period"]), tuple(int(k) for k in doc["harmonics"]), bool(doc["dc"]),
-            float(doc["sample_time"]), float(doc["delay"]), str(doc["form"]),
-            readonly(np.asarray(doc["L"], float).reshape(-1, 1)),
-            readonly(np.asarray(doc["P"], float)), float(doc["gamma"]), float(doc["radius"]),
-            str(doc["method"]), None if doc.get("sha256") is None else str(doc["sha256"]),
-            None if doc.get("source") is None else _read_source(doc["source"]),
-        )  # fmt: skip
-
-    def claim(self, about: str = "plant", source: PlantSource | None = None) -> str:
-        """What the certificate proves, in words.
-
-        Parameters
-        ----------
-        about : str
-            Which plant was sampled: ``"plant"`` (unqualified), ``"source"`` (the plant as
-            the user described it, named by its form) or ``"realisation"`` (the stored
-            (A, B, C, D) only).
-        source : PlantSource, optional
-            The description named for ``"source"`` (default: :attr:`source`).
-        """
-        what = {
-            "plant": "plant",
-            "source": f"the plant as given ({_form_name(source or self.source)})",
-            "realisation": "the stored realisation (A, B, C, D) of the plant",
-        }[about]
-        return (
-            f"||K_L||inf < {self.gamma:.6g} on the unit circle and spectral radius of "
-            f"A_z - L C_z < {self.radius:.6g}: discrete DOB-AFC ({self.form} form), {what} "
-            f"sampled by zero-order hold at T_s = {self.sample_time:g} s with input delay "
-            f"{self.delay:g} s"
-        )
-
-
-def _read_source(value: Any) -> PlantSource:
-    if not isinstance(value, Mapping) or not isinstance(value.get("data"), Mapping):
-        raise ValueError("source must be {'form': ..., 'data': {...}}")
-    return PlantSource.from_dict(value)
-
-
-def _form_name(source: PlantSource | None) -> str:
-    if source is None:
-        return "unknown form"
-    if source.form == "loop":
-        inner = "/".join(str(source.data[k]["form"]) for k in ("G", "C") if k in source.data)
-        return f"loop G/(1 + CG), {inner}"
-    return source.form
 
 
 @dataclass(frozen=True)
@@ -251,10 +80,20 @@ class DiscreteCertificateReport(CertificateReport):
 
     ``about_source`` is True when the claim is proved about the plant as the user described
     it, False when only about the stored realisation (``source_note`` says by how much the
-    two differ), None when no description was available."""
+    two differ), None when no description was available. ``weighted_bound`` is the γ_W
+    proved (‖W K_L‖∞ < γ_W on the unit circle) and ``disk`` the (c, r) proved, when the
+    certificate carries those claims and ``success``; otherwise None."""
 
     about_source: bool | None = None
     source_note: str = ""
+    weighted_bound: float | None = None
+    disk: tuple[float, float] | None = None
+
+    @property
+    def robust_to_weight(self) -> bool:
+        """‖W K_L‖∞ < γ_W ≤ 1 was proved: robustly stable for every stable sampled Δ̄ with
+        |Δ̄(e^{jωT_s})| ≤ |W(e^{jωT_s})| (small gain)."""
+        return self.weighted_bound is not None and self.weighted_bound <= 1.0
 
     @property
     def proof(self) -> str:
@@ -271,53 +110,12 @@ class DiscreteCertificateReport(CertificateReport):
         return f"valid (discrete time): {self.claim} ({self.proof})"
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready data, with ``about_source`` and ``source_note``."""
+        """JSON-ready data, with ``about_source``, ``source_note``, ``weighted_bound``,
+        ``robust_to_weight`` and ``disk``."""
         return {**super().to_dict(), "about_source": self.about_source,
-                "source_note": self.source_note}  # fmt: skip
-
-
-def _lmi(
-    p: NDArray[Any], ll: NDArray[Any], a_z: NDArray[np.float64], c_z: NDArray[np.float64],
-    e_c: NDArray[np.float64], f: NDArray[np.float64], gamma: float, rho: float, arith: Any,
-) -> tuple[NDArray[Any], NDArray[np.float64]]:  # fmt: skip
-    """The BRL matrix of :mod:`afcsynth.discrete.hinf` in ``arith`` and its entrywise error."""
-    dt, u = arith.dtype, arith.u
-    n = p.shape[0]
-    pe, le = p.astype(dt), ll.astype(dt)
-    ae, ce, fe = a_z.astype(dt), c_z.astype(dt), f.astype(dt)
-    r_a, r_f = 2.0 * U * np.abs(a_z), 2.0 * U * np.abs(f)  # correctly rounded data
-    v, g_v = accurate_matvec(pe, le, arith)
-    pa = pe @ ae
-    vc = v @ ce
-    s = pa - vc
-    abs_p = absf(pe)
-    g_s = (
-        gam(n, u) * (abs_p @ np.abs(a_z)) + abs_p @ r_a  # PA_z: rounding and data
-        + u * absf(vc) + g_v @ (np.abs(c_z) + e_c) + absf(v) @ e_c  # (PL)C_z
-        + u * absf(s)
-    )  # fmt: skip
-    rd = dt(rho)
-    top, yv = s / rd, v / rd
-    g_top = g_s / rho * (1.0 + 2.0 * U) + u * absf(top)
-    g_y = g_v / rho * (1.0 + 2.0 * U) + u * absf(yv)
-    m = 2 * n + 2
-    mat = np.zeros((m, m), dtype=dt)
-    err = np.zeros((m, m))
-    mat[:n, :n] = pe
-    mat[n : 2 * n, n : 2 * n] = pe
-    mat[:n, n : 2 * n], mat[n : 2 * n, :n] = top, top.T
-    mat[:n, 2 * n : 2 * n + 1], mat[2 * n : 2 * n + 1, :n] = yv, yv.T
-    mat[n : 2 * n, 2 * n + 1 :], mat[2 * n + 1 :, n : 2 * n] = fe.T, fe
-    mat[2 * n, 2 * n] = mat[2 * n + 1, 2 * n + 1] = dt(gamma)
-    err[:n, n : 2 * n], err[n : 2 * n, :n] = g_top, g_top.T
-    err[:n, 2 * n : 2 * n + 1], err[2 * n : 2 * n + 1, :n] = g_y, g_y.T
-    err[n : 2 * n, 2 * n + 1 :], err[2 * n + 1 :, n : 2 * n] = r_f.T, r_f
-    return mat, err
-
-
-def _prove(name: str, mat: NDArray[Any], err: NDArray[np.float64], arith: Any) -> PDProof:
-    _, ms, e = scaled(name, mat, err)
-    return prove_pd(ms, e, arith)
+                "source_note": self.source_note, "weighted_bound": self.weighted_bound,
+                "robust_to_weight": self.robust_to_weight,
+                "disk": None if self.disk is None else list(self.disk)}  # fmt: skip
 
 
 _Ctx = dict[str, Any]
@@ -359,10 +157,10 @@ def _check(
     f = basis.F_d if cert.form == "predictor" else basis.F_d @ a_z.T
     ctx: _Ctx = {"basis": basis, "p": p, "L": ll, "A_z": a_z, "F": f, "p_hat": p_hat, "e": e}
     proofs: dict[str, PDProof] = {}
-    for arith in (DOUBLE, EXTENDED) if HAS_EXTENDED else (DOUBLE,):
-        proofs["P"] = _prove("P", p.astype(arith.dtype), np.zeros(p.shape), arith)
-        mat, err = _lmi(p, ll, a_z, c_z, e_c, f, cert.gamma, cert.radius, arith)
-        proofs["LMI"] = _prove("LMI", mat, err, arith)
+    for arith in ARITHMETICS:
+        proofs["P"] = prove("P", p.astype(arith.dtype), np.zeros(p.shape), arith)
+        mat, err = brl_lmi(p, ll, a_z, c_z, e_c, f, cert.gamma, cert.radius, arith)
+        proofs["LMI"] = prove("LMI", mat, err, arith)
         if all(q.proven for q in proofs.values()):
             break
     for what, proof in proofs.items():
@@ -385,7 +183,22 @@ def _check(
         if not norm < cert.gamma:
             fails.append((FailureCode.GAMMA_BELOW_NORM,
                           f"‖K_L‖∞ = {norm:.8g} is not below γ = {cert.gamma:.8g}"))  # fmt: skip
-    return fails, margins, ctx
+    return fails + _claims(cert, ctx, c_z, e_c, margins), margins, ctx
+
+
+def _claims(cert: DiscreteCertificate, ctx: _Ctx, c_z: Any, e_c: Any,
+            margins: dict[str, float]) -> list[tuple[FailureCode, str]]:  # fmt: skip
+    """Step 3a of the module docstring: the weighted and disk claims, if stored."""
+    fails: list[tuple[FailureCode, str]] = []
+    w = cert.weighted
+    if w is not None:
+        if w.dt != cert.sample_time:
+            raise RangeError(f"the weight's dt = {w.dt!r} s is not the certificate's T_s = "
+                             f"{cert.sample_time!r} s")  # fmt: skip
+        fails += check_weighted(w, ctx["L"], ctx["A_z"], ctx["F"], c_z, e_c, margins)
+    if cert.disk is not None:
+        fails += check_disk(cert.disk, ctx["L"], ctx["A_z"], c_z, e_c, margins)
+    return fails
 
 
 def _source_check(cert: DiscreteCertificate, source: PlantSource, ctx: _Ctx,
@@ -408,16 +221,18 @@ def _source_check(cert: DiscreteCertificate, source: PlantSource, ctx: _Ctx,
     c_z = np.asarray(harmonic_row(p_hat, basis))
     e_c = basis.per_state(widened).reshape(1, -1)
     proven = False
-    for arith in (DOUBLE, EXTENDED) if HAS_EXTENDED else (DOUBLE,):
-        mat, err = _lmi(ctx["p"], ctx["L"], ctx["A_z"], c_z, e_c, ctx["F"], cert.gamma,
-                        cert.radius, arith)  # fmt: skip
-        if _prove("LMI", mat, err, arith).proven:
+    for arith in ARITHMETICS:
+        mat, err = brl_lmi(ctx["p"], ctx["L"], ctx["A_z"], c_z, e_c, ctx["F"], cert.gamma,
+                           cert.radius, arith)  # fmt: skip
+        if prove("LMI", mat, err, arith).proven:
             proven = True
             break
+    if proven and (cert.weighted is not None or cert.disk is not None):
+        proven = not _claims(cert, ctx, c_z, e_c, {})
     margins["source_proven"] = float(proven)
     k = int(np.argmax(rel))
     order = basis.orders[k]
-    note = (f"the stored realisation differs from the plant as given ({_form_name(source)}) "
+    note = (f"the stored realisation differs from the plant as given ({form_name(source)}) "
             f"by {float(rel[k]):.3g} relative at harmonic {order} (P̄1(e^(jω_kT_s)) from the "
             f"user's numbers {complex(user.values[k]):.8g}, from the realisation "
             f"{complex(p_hat[k]):.8g})")  # fmt: skip
@@ -481,6 +296,8 @@ def verify_discrete_certificate(
         elapsed=time.perf_counter() - start,
         about_source=about,
         source_note=note if about is False else "",
+        weighted_bound=cert.weighted.gamma if ok and cert.weighted is not None else None,
+        disk=(cert.disk.center, cert.disk.radius) if ok and cert.disk is not None else None,
     )
     if gain is not None:
         g = np.asarray(gain, dtype=float).reshape(-1, 1)

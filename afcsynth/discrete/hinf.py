@@ -247,6 +247,22 @@ _UNSUPPORTED = {
 }
 
 
+def _with_disk(model: DiscreteModel, cert: Any, center: float,
+               r: float) -> tuple[Any, str | None]:  # fmt: skip
+    """``cert`` with the disk claim (c, r, P_disk) if it passes the check, else why not."""
+    import dataclasses
+
+    from afcsynth.discrete.certificate import DiskClaim
+    from afcsynth.discrete.riccati import disk_matrix
+
+    p = disk_matrix(model, cert.L, center, r)
+    if p is None:
+        return cert, "no Lyapunov matrix for the disk (a pole is not inside)"
+    out = dataclasses.replace(cert, disk=DiskClaim(center, r, p), sha256=None)
+    report = verify_discrete_certificate(out)
+    return (out, None) if report.success else (cert, str(report.first_failure))
+
+
 def _disk(disk: Any, radius: float | None) -> tuple[float, float]:
     if radius is not None:
         raise RangeError("give radius or disk=(c, r), not both: the disk sets the pole region.")
@@ -303,16 +319,18 @@ def dhinf(
         (c, r): every pole of A_z − LC_z in |z − c| < r (real c, |c| + r ≤ 1), in place of
         ``radius``; Riccati route only. The bound ‖K_L‖∞ < γ is designed on the circle
         |z − c| = r; the certificate proves it on the unit circle with spectral radius
-        below |c| + r, and the disk itself is checked in floating point
-        (``diagnostics.extra["disk_margin"]`` = r − max|λ − c|).
+        below |c| + r, and carries the disk with its own Lyapunov matrix P_disk
+        (:class:`~afcsynth.discrete.certificate.DiskClaim`), so the poles in the disk are
+        proved too (``diagnostics.extra["disk_margin"]`` = r − max|λ − c|).
     gain_bound : float, optional
         ‖L‖₂ ≤ this. With ``beta`` and no ``radius``/``disk`` it is enforced (the fastest
         radius whose Riccati gain meets it); with a radius it is checked and refused.
     weight : control.TransferFunction or control.StateSpace, optional
         W(z) with dt = T_s bounding |Δ(e^{jωT_s})|: the gain is designed for the product
         bound (β = ‖W‖∞ unless beta/radius/disk is given) and ‖W K_L‖∞ on the unit
-        circle is then proved on the full cascade (:mod:`afcsynth.discrete.weighted`;
-        ``diagnostics.extra["weighted"]``). A continuous W is refused.
+        circle is then proved on the full cascade (:mod:`afcsynth.discrete.weighted`) and
+        stored in the certificate (W, γ_W, P_W), which re-proves it;
+        ``diagnostics.extra["weighted"]`` records it. A continuous W is refused.
     damping, pole_radius, noise_gain : float, optional
         The continuous constraints of :func:`afcsynth.hinf`: refused (not None) with the
         reason — a damping sector and |s| < R have no convex (LMI-region) image in the
@@ -368,6 +386,9 @@ def dhinf(
         cert, claim, rho, gamma_inf, dares, ric_notes = _riccati_route(
             model, goal0, radius, bo, rate_tol, center, bound
         )
+        if disk is not None:  # the disk itself, proved: P_disk in the certificate
+            cert, why = _with_disk(model, cert, center, rho)
+            ric_notes = ric_notes + ([] if why is None else [f"disk NOT certified: {why}"])
         poles = np.linalg.eigvals(model.A_z - cert.L @ model.C_z)
         diag = Diagnostics(
             status=Status.OPTIMAL,

@@ -71,6 +71,20 @@ class DiscreteGainDesign:
         report = self.certificate_report
         return bool(report is not None and report.success)
 
+    def summary(self) -> str:
+        """One line: the method, and the claim certified (‖K_L‖∞ and, when stored,
+        ‖W K_L‖∞ and the disk; discrete time, unit circle, the sampled plant) only when the
+        certificate passes :func:`verify_discrete_certificate`; else why not."""
+        m = self.model
+        head = (f"discrete {self.method} ({m.form} form, T_s = {m.sample_time:g} s, delay "
+                f"{m.delay:g} s), spectral radius {self.spectral_radius:.6g}")  # fmt: skip
+        report = self.certificate_report
+        if report is None:
+            return f"{head}: no certificate (this method makes no robustness claim)"
+        if report.success:
+            return f"{head}: certified (discrete time): {report.claim}"
+        return f"{head}: NOT certified: {report.first_failure}"
+
     @property
     def poles(self) -> NDArray[np.complex128]:
         """λ(A_z − LC_z), the observer poles in the z-plane."""

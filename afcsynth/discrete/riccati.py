@@ -55,7 +55,7 @@ from numpy.typing import NDArray
 
 from afcsynth.discrete.model import DiscreteModel
 
-__all__ = ["brl_matrix", "riccati_feasible", "riccati_gain", "riccati_infimum"]
+__all__ = ["brl_matrix", "disk_matrix", "riccati_feasible", "riccati_gain", "riccati_infimum"]
 
 #: State weight of the design game in the scaled coordinates (C_z of norm 1, F of O(1)):
 #: it moves the level by ~1e−8 relative (measured: the SDP infimum agrees to 1e−7).
@@ -282,6 +282,42 @@ def brl_matrix(
             full = scale * p / np.outer(t, t)
             return np.asarray((full + full.T) / 2)
     return None
+
+
+def disk_matrix(
+    model: DiscreteModel, gain: NDArray[np.float64], center: float, radius: float
+) -> NDArray[np.float64] | None:
+    """P_disk ≻ 0 with r²P − (A_L − cI)ᵀP(A_L − cI) ≻ 0 for the fixed ``gain``, or None.
+
+    The Stein equation ĀᵀPĀ − P + I = 0 for Ā = (A_L − cI)/r_in at the inner radius
+    r_in = (max|λ − c| + r)/2, in the scaled coordinates of :func:`brl_matrix`: at r the
+    Stein part is then P − (r_in/r)²(P − I) ⪰ (1 − (r_in/r)²)P, a margin the rigorous check
+    of :func:`afcsynth.discrete.proofs.disk_lmi` can see. None if a pole is not inside.
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        The sampled model.
+    gain : ndarray
+        The predictor gain L (n×1).
+    center, radius : float
+        c and r of the disk |z − c| < r.
+    """
+    from scipy.linalg import solve_discrete_lyapunov
+
+    a, cc, _, t, c = _scaled(model)
+    lbar = float(c) * np.asarray(gain, dtype=float).reshape(-1, 1) / t[:, None]
+    shifted = a - lbar @ cc - center * np.eye(a.shape[0])
+    dist = float(np.max(np.abs(np.linalg.eigvals(shifted))))
+    if not dist < radius:
+        return None
+    abar = shifted / (0.5 * (dist + radius))
+    p = solve_discrete_lyapunov(abar.T, np.eye(a.shape[0]))
+    p = (p + p.T) / 2
+    if not np.all(np.isfinite(p)) or np.linalg.eigvalsh(p)[0] <= 0:
+        return None
+    full = p / np.outer(t, t)
+    return np.asarray((full + full.T) / 2)
 
 
 def _analysis_dare(

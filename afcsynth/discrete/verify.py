@@ -99,6 +99,8 @@ def verify_discrete_file(text: str, *, source: PlantSource | None = None) -> Cer
             none = f"no certificate in this design (method {doc.get('method')!r})"
             return invalid(FailureCode.NO_CERTIFICATE, none, start)
         cert = DiscreteCertificate.from_dict(body)
+    except SpecError as exc:  # names the field (strict reading, afcsynth.jsonfile)
+        raise SpecError(f"the discrete certificate cannot be read: {exc}", "certificate") from exc
     except (KeyError, TypeError, ValueError) as exc:
         raise SpecError(f"the discrete certificate cannot be read: {exc!r}", "certificate") from exc
     if doc["kind"] == DISCRETE_CERTIFICATE_KIND:

@@ -22,6 +22,11 @@ a proof for a *given* gain; the gain itself comes from the unweighted design (``
 with the product bound ‖W‖∞‖K_L‖∞ < 1 as the target, reported as such), not from a
 weighted optimisation (the continuous descent of :mod:`afcsynth.synthesis.weighted` is not
 carried over).
+
+:func:`attach_weighted` (what ``dhinf(weight=W)`` does) stores W, γ_W and P_W in the
+design's certificate (:class:`~afcsynth.discrete.certificate.WeightedClaim`): the proof is
+run by :func:`afcsynth.discrete.proofs.check_weighted`, the function the certificate check
+itself uses, so ``afcsynth certify`` re-proves exactly this from the file.
 """
 
 from __future__ import annotations
@@ -112,6 +117,8 @@ class WeightedDiscreteProof:
         Why not, if not ``success``.
     margins : dict
         λ_min and rounding of the two proofs.
+    claim : WeightedClaim or None
+        What the certificate stores (W, γ_W = ``level``, P_W) when ``success``.
     """
 
     success: bool
@@ -121,6 +128,7 @@ class WeightedDiscreteProof:
     robust: bool
     reason: str | None
     margins: dict[str, float]
+    claim: Any = None
 
     def summary(self) -> str:
         """One line naming the bounded quantity, discrete time, and the check."""
@@ -153,11 +161,11 @@ def prove_weighted(
     -------
     WeightedDiscreteProof
     """
-    from afcsynth._rigorous import DOUBLE, EXTENDED, HAS_EXTENDED
     from afcsynth.discrete.bounds import sampled_response_bound
-    from afcsynth.discrete.certificate import _lmi, _prove
+    from afcsynth.discrete.certificate_data import WeightedClaim
+    from afcsynth.discrete.proofs import check_weighted
     from afcsynth.discrete.riccati import _analysis_dare
-    from afcsynth.discrete.sampling import harmonic_angles
+    from afcsynth.discrete.sampling import harmonic_angles, rotation_matrix
     from afcsynth.norms_discrete import hinf_norm_discrete
     from afcsynth.reparam import harmonic_row
 
@@ -200,31 +208,31 @@ def prove_weighted(
             break
     if p is None:
         return fail("no analysis Riccati solution for the cascade")
-    p = (p + p.T) / 2
-    # C₀ rebuilt and enclosed from the stored continuous plant, as the certificate check does
+    claim = WeightedClaim.of(w, model.sample_time, level, p)
+    # C_z rebuilt and enclosed from the stored continuous plant, and the cascade LMI proved,
+    # by the very function the certificate check uses (afcsynth.discrete.proofs)
     pl, b = model.plant, model.basis
     p_hat, e = sampled_response_bound(pl.A, pl.B, pl.C, pl.D, model.sample_time, model.delay,
                                       harmonic_angles(b, model.sample_time))  # fmt: skip
-    c_hat = np.hstack([np.asarray(harmonic_row(p_hat, b)), np.zeros((1, size - n))])
-    e_c = np.hstack([b.per_state(e).reshape(1, -1), np.zeros((1, size - n))])
+    c_hat = np.asarray(harmonic_row(p_hat, b))
     margins: dict[str, float] = {"cd_error_bound": float(np.max(e)) if e.size else 0.0}
-    proofs: dict[str, Any] = {}
-    for arith in (DOUBLE, EXTENDED) if HAS_EXTENDED else (DOUBLE,):
-        proofs["P"] = _prove("P", p.astype(arith.dtype), np.zeros(p.shape), arith)
-        mat, err = _lmi(p, l0, a0, c_hat, e_c, f0, level, 1.0, arith)
-        proofs["LMI"] = _prove("LMI", mat, err, arith)
-        if all(q.proven for q in proofs.values()):
-            break
-    for what, q in proofs.items():
-        margins[f"lambda_min_{what}"], margins[f"rounding_{what}"] = q.lam_min, q.rounding
-    bad = [what for what, q in proofs.items() if not q.proven]
+    a_z = np.asarray(rotation_matrix(b, model.sample_time))
+    f = b.F_d if model.form == "predictor" else b.F_d @ a_z.T
+    bad = check_weighted(claim, gain, a_z, f, c_hat, b.per_state(e).reshape(1, -1), margins)
     if bad:
-        return fail(f"{' and '.join(bad)} ≻ 0 not proved for the cascade", margins)
-    return WeightedDiscreteProof(True, level, norm, k_norm * w_norm, level <= 1.0, None, margins)
+        return fail("; ".join(why for _, why in bad), margins)
+    return WeightedDiscreteProof(True, level, norm, k_norm * w_norm, level <= 1.0, None, margins,
+                                 claim)  # fmt: skip
 
 
 def attach_weighted(design: Any, weight: Any, *, backoff: float = 1e-2) -> Any:
-    """``design`` with :func:`prove_weighted` of its gain in ``diagnostics.extra["weighted"]``.
+    """``design`` with :func:`prove_weighted` of its gain stored in its certificate.
+
+    The proof (W, γ_W, P_W: a :class:`~afcsynth.discrete.certificate.WeightedClaim`)
+    goes into the design's :class:`~afcsynth.discrete.DiscreteCertificate`, so the file
+    carries it and ``afcsynth certify`` re-proves it; ``diagnostics.extra["weighted"]``
+    records the outcome, and ``certified`` there is True only when the certificate with
+    the claim passes :func:`~afcsynth.discrete.verify_discrete_certificate`.
 
     Parameters
     ----------
@@ -237,11 +245,29 @@ def attach_weighted(design: Any, weight: Any, *, backoff: float = 1e-2) -> Any:
     """
     import dataclasses
 
+    from afcsynth.discrete.certificate import verify_discrete_certificate
+
     proof = prove_weighted(design.model, design.L, weight, backoff=backoff)
+    reason, cert = proof.reason, design.certificate
+    if proof.success and cert is None:
+        reason = "the design has no certificate to carry the weighted claim"
+    elif proof.success:
+        cert = dataclasses.replace(cert, weighted=proof.claim, sha256=None)
+        report = verify_discrete_certificate(cert, gain=design.L)
+        if not report.success:
+            reason, cert = f"the certificate check: {report.first_failure}", design.certificate
+    stored = reason is None
+    if stored:
+        line = (
+            f"certified (discrete time, unit circle, the sampled plant; stored in the "
+            f"certificate and re-checked from it): {proof.summary().split(': ', 1)[1]}"
+        )
+    else:
+        line = f"||W K_L||inf NOT certified: {reason}"
     extra = {**design.diagnostics.extra, "weighted": {
-        "certified": proof.success, "level": proof.level, "weighted_norm": proof.weighted_norm,
-        "product_bound": proof.product_bound, "robust": proof.robust, "reason": proof.reason,
-        "summary": proof.summary()}}  # fmt: skip
-    message = f"{design.diagnostics.message}; {proof.summary()}"
-    diag = dataclasses.replace(design.diagnostics, extra=extra, message=message)
-    return dataclasses.replace(design, diagnostics=diag)
+        "certified": stored, "level": proof.level if stored else math.inf,
+        "weighted_norm": proof.weighted_norm, "product_bound": proof.product_bound,
+        "robust": proof.robust and stored, "reason": reason, "summary": line}}  # fmt: skip
+    diag = dataclasses.replace(design.diagnostics, extra=extra,
+                               message=f"{design.diagnostics.message}; {line}")  # fmt: skip
+    return dataclasses.replace(design, diagnostics=diag, certificate=cert)
