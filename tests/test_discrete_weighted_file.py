@@ -234,3 +234,23 @@ def test_current_form_weighted_claim_is_re_proved_from_the_file(hdd3: Any, weigh
     dense = _dense_weighted(DiscreteGainDesign.from_json(text), weight)
     assert report.success and report.weighted_bound == level
     assert dense <= level < 1.02 * dense
+
+
+def test_a_constant_weight_is_stored_with_no_weight_states(hdd3: Any) -> None:
+    w = control.tf([30.0], [1.0], TS)  # W = 30: γ_W = 30‖K_L‖∞(1 + backoff)
+    design = dhinf(hdd3, weight=w)
+    text = design.to_json()
+    claim = DiscreteGainDesign.from_json(text).certificate.weighted
+    assert claim.A_w.shape == (0, 0) and claim.P.shape == (6, 6)
+    report = verify_discrete_file(text)
+    k_norm = report.margins["hinf_norm"]
+    assert report.success and report.weighted_bound == pytest.approx(30.0 * k_norm * 1.01, rel=1e-6)
+
+
+def test_a_lyapunov_matrix_of_the_wrong_size_is_malformed(weighted: Any) -> None:
+    def shrink(cert: dict[str, Any]) -> None:
+        cert["weighted"]["P"] = [row[:-1] for row in cert["weighted"]["P"][:-1]]
+
+    report = verify_discrete_file(_edit(weighted.to_json(), shrink))
+    assert not report.success and report.failure_codes == (FailureCode.MALFORMED,)
+    assert "weighted.P" in report.first_failure
