@@ -254,3 +254,19 @@ def test_a_lyapunov_matrix_of_the_wrong_size_is_malformed(weighted: Any) -> None
     report = verify_discrete_file(_edit(weighted.to_json(), shrink))
     assert not report.success and report.failure_codes == (FailureCode.MALFORMED,)
     assert "weighted.P" in report.first_failure
+
+
+def test_the_summary_says_certified_only_when_the_check_passes(weighted: Any) -> None:
+    import dataclasses
+
+    claim = dataclasses.replace(
+        weighted.certificate.weighted, gamma=0.5 * weighted.certificate.weighted.gamma
+    )
+    bad = dataclasses.replace(
+        weighted, certificate=dataclasses.replace(weighted.certificate, weighted=claim)
+    )
+    line = bad.summary()
+    assert (
+        not bad.certified and "NOT certified: ||W K_L||inf:" in line and "certified (" not in line
+    )
+    assert weighted.summary().count("certified (discrete time)") == 1

@@ -299,6 +299,11 @@ class DiscreteCertificate:
         """JSON-ready form with ``kind`` and the content hash."""
         return {"kind": DISCRETE_CERTIFICATE_KIND, **self._content(), "sha256": self.content_hash()}
 
+    def stored(self) -> DiscreteCertificate:
+        """This certificate as a file stores it: :meth:`to_dict` written as JSON text and read
+        back by :meth:`from_dict` (what ``afcsynth certify`` checks)."""
+        return DiscreteCertificate.from_dict(jf.loads(json.dumps(self.to_dict())))
+
     @classmethod
     def from_dict(cls, doc: Mapping[str, Any], *, path: str = "certificate") -> DiscreteCertificate:
         """Read :meth:`to_dict` back strictly (the hash is kept for the check, not verified

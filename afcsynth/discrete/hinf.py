@@ -259,7 +259,7 @@ def _with_disk(model: DiscreteModel, cert: Any, center: float,
     if p is None:
         return cert, "no Lyapunov matrix for the disk (a pole is not inside)"
     out = dataclasses.replace(cert, disk=DiskClaim(center, r, p), sha256=None)
-    report = verify_discrete_certificate(out)
+    report = verify_discrete_certificate(out.stored())  # the claim as the file stores it
     return (out, None) if report.success else (cert, str(report.first_failure))
 
 

@@ -60,10 +60,11 @@ class DiscreteGainDesign:
 
     @cached_property
     def certificate_report(self) -> CertificateReport | None:
-        """The independent check of :attr:`certificate` (None without one)."""
+        """The independent check of :attr:`certificate` as the design file stores it
+        (:meth:`DiscreteCertificate.stored`); None without one."""
         if self.certificate is None:
             return None
-        return verify_discrete_certificate(self.certificate, gain=self.L)
+        return verify_discrete_certificate(self.certificate.stored(), gain=self.L)
 
     @property
     def certified(self) -> bool:

@@ -253,7 +253,7 @@ def attach_weighted(design: Any, weight: Any, *, backoff: float = 1e-2) -> Any:
         reason = "the design has no certificate to carry the weighted claim"
     elif proof.success:
         cert = dataclasses.replace(cert, weighted=proof.claim, sha256=None)
-        report = verify_discrete_certificate(cert, gain=design.L)
+        report = verify_discrete_certificate(cert.stored(), gain=design.L)  # as the file has it
         if not report.success:
             reason, cert = f"the certificate check: {report.first_failure}", design.certificate
     stored = reason is None
