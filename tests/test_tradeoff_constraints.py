@@ -182,3 +182,17 @@ def test_tradeoff_weighted_curve_of_a_measured_family(
     assert code == 0 and doc["weight_fit"]["rigorous"] is False  # checked at the data only
     weighted = [p for p in doc["points"] if p["quantity"] == WEIGHTED]
     assert len(weighted) == 2 and all(p["certified"] and p["norm"] < 1 for p in weighted)
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "why"),
+    [("--damping", "1.5", "damping ratio in (0, 1)"), ("--noise-gain", "0.5", "cannot be met"),
+     ("--pole-radius", "-1", "> 0")],
+)  # fmt: skip
+def test_tradeoff_refuses_an_impossible_constraint_before_sweeping(
+    flag: str, value: str, why: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["study", "tradeoff", "4.3", flag, value, "--points", "2"]) == 2
+    captured = capsys.readouterr()
+    assert why in captured.err and len(captured.err.strip().splitlines()) == 1
+    assert captured.out == ""  # nothing was swept

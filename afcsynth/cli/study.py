@@ -77,6 +77,10 @@ def _cmd_tradeoff(args: argparse.Namespace) -> int:
         order = family_order(problem, args.weight_order)
         weighted = family_uncertainty(problem, order)
         record = fit_record(weighted, order)
+    from afcsynth.synthesis.regions import make_constraints
+
+    for name, value in _constraints(args):  # what no gain can meet: refused before the sweep
+        make_constraints(model, None, **{name: value})
     sigmas = list(np.geomspace(0.01, 1.0, args.points) * model.basis.fundamental)
     points = tradeoff(
         model, sigmas=sigmas, methods=args.methods, beta=beta, constraints=_constraints(args),
