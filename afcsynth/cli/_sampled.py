@@ -115,8 +115,9 @@ def read_sampled_design(problem: Problem, path: str) -> Any:
     """
     from afcsynth.discrete.result import DiscreteGainDesign
 
+    text = files.read_text(path)  # its error names the file already
     try:
-        design = DiscreteGainDesign.from_json(files.read_text(path))
+        design = DiscreteGainDesign.from_json(text)
     except SpecError as exc:
         raise SpecError(str(exc), path) from exc
     why = sampled_mismatch(problem, design)
