@@ -168,3 +168,23 @@ def test_help_loads_no_solver() -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert "hinf_fast" in proc.stdout or "design" in proc.stdout
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["certify", "{d}"], ["certify", "{d}", "--spec", "4.3"],
+        ["simulate", "4.3", "--design", "{d}"],
+        ["report", "4.3", "--design", "{d}", "--out", "{o}"], ["verify", "4.3", "--design", "{d}"],
+        ["verify", "hdd_sampled", "--design", "{d}"], ["codegen", "{d}", "--out", "{o}"],
+        ["study", "montecarlo", "4.3", "--design", "{d}"],
+    ],
+)  # fmt: skip
+def test_a_missing_design_file_is_named_once(
+    argv: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing = tmp_path / "no_such_design.json"
+    args = [a.format(d=missing, o=tmp_path / "out") for a in argv]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"afcsynth: error: {missing}: cannot be read: No such file or directory"

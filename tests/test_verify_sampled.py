@@ -175,10 +175,3 @@ def test_current_form_with_feedthrough_matches_a_stepped_recursion() -> None:
     assert m.rms_head == pytest.approx(np.sqrt(np.mean(e[:win] ** 2)), rel=1e-6)
     assert m.rms_tail == pytest.approx(np.sqrt(np.mean(e[-win:] ** 2)), rel=1e-5)
 
-
-def test_a_missing_design_file_is_named_once(capsys: Any) -> None:
-    from afcsynth.cli import main as cli_main
-
-    assert cli_main(["verify", "hdd_sampled", "--design", "/no/such/design.json"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err == "afcsynth: error: /no/such/design.json: cannot be read: No such file or directory"

@@ -22,8 +22,9 @@ def _cmd_report(args: argparse.Namespace) -> int:
     problem = load_spec(args.spec)
     if problem.sampling is not None:
         return _sampled(problem, args)
+    text = files.read_text(args.design)  # its error names the file already
     try:
-        design = GainDesign.from_json(files.read_text(args.design), model=problem.model())
+        design = GainDesign.from_json(text, model=problem.model())
     except SpecError as exc:
         raise SpecError(str(exc), args.design) from exc
     report = build_report(

@@ -30,8 +30,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
         controller = controller_matrices(read_sampled_design(problem, args.design))
     elif args.design is not None:
+        text = files.read_text(args.design)  # its error names the file already
         try:
-            controller = GainDesign.from_json(files.read_text(args.design), model=problem.model())
+            controller = GainDesign.from_json(text, model=problem.model())
         except SpecError as exc:
             raise SpecError(str(exc), args.design) from exc
     stages = ("simulation", *(("without AFC", "figure") if args.plot else ()))
