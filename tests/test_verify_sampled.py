@@ -174,4 +174,3 @@ def test_current_form_with_feedthrough_matches_a_stepped_recursion() -> None:
     win = rep.window
     assert m.rms_head == pytest.approx(np.sqrt(np.mean(e[:win] ** 2)), rel=1e-6)
     assert m.rms_tail == pytest.approx(np.sqrt(np.mean(e[-win:] ** 2)), rel=1e-5)
-
