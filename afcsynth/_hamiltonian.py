@@ -15,6 +15,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -38,6 +39,23 @@ _IMAG_RTOL = 1e-6
 
 #: Absolute part of that test, in units of ``eps * ||H||_1``.
 _IMAG_ATOL_EPS = 1e3
+
+#: From this size on dgeev gets its optimal (blocked) workspace; below, dgehrd's
+#: crossover (LAPACK's NX = 128) keeps it unblocked whatever the workspace.
+_BLOCKED_MIN = 128
+
+
+@functools.lru_cache(maxsize=64)
+def _lwork(size: int) -> int:
+    """dgeev's optimal workspace for eigenvalues only of a ``size`` × ``size`` matrix.
+
+    The wrapper's default (4·size) makes dgehrd fall back to its unblocked code: 10 % of
+    the eigenvalue time at 200 × 200 (5.5 against 5.0 ms, one thread).
+    """
+    if size < _BLOCKED_MIN:
+        return max(1, 4 * size)
+    work, info = lapack.dgeev_lwork(size, compute_vl=0, compute_vr=0)
+    return max(4 * size, int(work)) if info == 0 else max(1, 4 * size)
 
 
 def hamiltonian_eigs(
@@ -78,7 +96,7 @@ def hamiltonian_eigs(
             h[n:, :n] = cs.T @ np.linalg.solve(ds @ ds.T - np.eye(p), cs)
         h[n:, n:] = -h[:n, :n].T
         hnorm = float(np.max(np.sum(np.abs(h), axis=0)))
-        wr, wi, _, _, info = lapack.dgeev(h, compute_vl=0, compute_vr=0)
+        wr, wi, _, _, info = lapack.dgeev(h, compute_vl=0, compute_vr=0, lwork=_lwork(2 * n))
         if info != 0:
             return scipy.linalg.eigvals(h, check_finite=False), hnorm
         return wr + 1j * wi, hnorm

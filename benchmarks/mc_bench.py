@@ -8,9 +8,11 @@ the baseline runs and the worst case around it — on four schedulers:
 * ``sync``: in-process, Dask's synchronous scheduler (the default), one core;
 * ``threads``: in-process, Dask's thread pool (NumPy releases the GIL in the batched
   kernels, so it may already use both cores);
-* ``dask1``, ``dask2``: a process LocalCluster of 1 and of 2 workers × 1 thread, each
-  started once before the measurement (``startup``, timed to the last worker joining)
-  and its first campaign's set-up (the workers' imports, ``first_setup``) reported apart.
+* ``dask1``, ``dask2``: a process LocalCluster of 1 and of 2 workers × 1 thread, one
+  at a time, started afresh in every round (an idle second cluster's scheduler, nanny and
+  worker would share the two cores with the one measured); its start-up (``startup``,
+  timed to the last worker joining) and its first campaign's set-up (the workers'
+  imports, ``first_setup``) are reported apart, the least over the rounds.
 
 The schedulers take turns for ``--repeats`` rounds, so that every round compares them
 under the same load; a row keeps the round of its highest rate (the least disturbed), the
@@ -32,7 +34,6 @@ tests/test_robust_stack.py's reference) is timed on a subset for the batched spe
 
 from __future__ import annotations
 
-import contextlib
 import os
 import statistics
 import sys
@@ -155,22 +156,27 @@ def run(
         "workers_malloc": "tuned" if tuned else "default",
         "load_before": os.getloadavg()[0],
     }
-    schedulers: dict[str, Any] = {"sync": None, "threads": "threads"}
     env = MALLOC_ENV if tuned else None
-    with contextlib.ExitStack() as stack:
-        if cluster:
-            c1, s1 = stack.enter_context(local_cluster(1, env=env))
-            c2, s2 = stack.enter_context(local_cluster(2, env=env))
-            out["startup"] = {"1": s1, "2": s2}
-            out["first_setup"] = {
-                "1": _campaign(data, specs[:1000], c1)["setup"],
-                "2": _campaign(data, specs[:1000], c2)["setup"],
-            }
-            schedulers |= {"dask1": c1, "dask2": c2}
-        rounds: dict[str, list[dict[str, Any]]] = {k: [] for k in schedulers}
-        for _ in range(repeats):
-            for key, sch in schedulers.items():
-                rounds[key].append(_campaign(data, specs, sch))
+    local: dict[str, Any] = {"sync": None, "threads": "threads"}
+    keys = [*local, "dask1", "dask2"] if cluster else list(local)
+    rounds: dict[str, list[dict[str, Any]]] = {k: [] for k in keys}
+    startup: dict[str, list[float]] = {"1": [], "2": []}
+    first: dict[str, list[float]] = {"1": [], "2": []}
+    for _ in range(repeats):
+        for key, sch in local.items():
+            rounds[key].append(_campaign(data, specs, sch))
+        if not cluster:
+            continue
+        # one cluster at a time, started afresh each round: an idle second cluster's
+        # scheduler, nanny and worker would run on the same two cores
+        for count in ("1", "2"):
+            with local_cluster(int(count), env=env) as (client, seconds):
+                startup[count].append(seconds)
+                first[count].append(_campaign(data, specs[:1000], client)["setup"])
+                rounds[f"dask{count}"].append(_campaign(data, specs, client))
+    if cluster:
+        out["startup"] = {k: min(v) for k, v in startup.items()}
+        out["first_setup"] = {k: min(v) for k, v in first.items()}
     ref = rounds["sync"][0]["table"]
     out["identical"] = all(_same(ref, r["table"]) for rows in rounds.values() for r in rows)
     out["all_converged"] = all(v.value == "converged" for v in ref.verdicts)

@@ -24,6 +24,9 @@ def _ratio(order: int, count: int, repeats: int = 3) -> float:
     rng = np.random.default_rng([11, order])
     systems = [norms_bench.random_order(rng, order) for _ in range(count)]
     with norms_bench._threads(1):
+        for s in systems:  # one untimed pass of each: the first calls of both codes run
+            hinf_norm(s)  # 1.5-2.5x slower (fresh heap pages), which the least of a few
+            norms_bench.ab13dd(*s)  # repeats does not always leave behind
         ours = norms_bench._best(lambda: [hinf_norm(s) for s in systems], repeats)
         ref = norms_bench._best(lambda: [norms_bench.ab13dd(*s) for s in systems], repeats)
     return ours / ref
@@ -62,12 +65,9 @@ def test_within_two_of_ab13dd_at_50_and_ahead_from_200() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="issue 18 item 6: at order 100 hinf_norm is at parity with AB13DD, not ahead: "
-    "0.95–1.33× its CPU time in eight runs (session 5, load ≈ 2)",
-    strict=False,
-)
 def test_target_ahead_of_ab13dd_from_order_100() -> None:
+    # measured (session 6, load ≈ 1.4, both codes warmed): 0.92–0.93× in four runs; it was
+    # at parity (0.95–1.33×) while dgeev ran with the wrapper's minimal workspace
     assert _ratio(100, 3, repeats=3) < 1.0
 
 

@@ -26,11 +26,12 @@ from afcsynth.robust.executor import CHUNK_SIZE, run_chunks
 from afcsynth.robust.verdict import SampleTable
 from afcsynth.robust.verify import _base_loop, _members
 from afcsynth.robust.wire import (
+    join_rows,
     pack_members,
     pack_systems,
     remote_chunk,
     unpack_members,
-    unpack_rows,
+    unpack_part,
     unpack_systems,
     warm_worker,
 )
@@ -101,8 +102,8 @@ def test_wire_round_trip_and_remote_chunk_is_evaluate_chunk(
     chunks = [specs[i : i + 25] for i in range(0, len(specs), 25)]
     ref = SampleTable.concatenate([evaluate_chunk(data, c) for c in chunks])
     parts = [pickle.loads(pickle.dumps(remote_chunk(data, pack_members(c)))) for c in chunks]
-    _assert_same_table(ref, unpack_rows(parts, specs))
-    assert len(unpack_rows([], [])) == 0
+    _assert_same_table(ref, join_rows([unpack_part(p) for p in parts], specs))
+    assert len(join_rows([], [])) == 0
 
 
 def test_threads_give_the_synchronous_table_bit_for_bit(

@@ -49,7 +49,7 @@ from afcsynth.robust.batch import LoopData
 from afcsynth.robust.evaluate import evaluate_chunk
 from afcsynth.robust.sampling import DeltaSpec
 from afcsynth.robust.verdict import SampleTable
-from afcsynth.robust.wire import pack_members, remote_chunk, unpack_rows, warm_worker
+from afcsynth.robust.wire import join_rows, pack_members, remote_chunk, unpack_part, warm_worker
 
 __all__ = ["CHUNK_SIZE", "ExecutorError", "ExecutorInfo", "run_chunks"]
 
@@ -188,11 +188,11 @@ def _run_distributed(
     ]
     done: dict[str, Any] = {}
     for fut, result in as_completed(futures, with_results=True, loop=client.loop):
-        done[fut.key] = result
+        done[fut.key] = unpack_part(result)  # while the workers go on
         bar.update(result.deltas.count)
     parts = [done[fut.key] for fut in futures]
     client.cancel(futures)
-    return unpack_rows(parts, specs)
+    return join_rows(parts, specs)
 
 
 def run_chunks(

@@ -46,6 +46,9 @@ class Verdict(StrEnum):
         return _ADVICE[self]
 
 
+_VERDICTS: dict[str, Verdict] = {v.value: v for v in Verdict}
+"""Verdict by value (a dict lookup per row, not an Enum call: tables of 10⁴ rows)."""
+
 _ADVICE = {
     Verdict.CONVERGED: "Stable closed loop and a decaying error: the DOB-AFC copes with this Δ.",
     Verdict.DIVERGED: (
@@ -267,7 +270,7 @@ class SampleTable:
             small_gain=col(small_gain),
             rms_head=col(rms_head),
             rms_tail=col(rms_tail),
-            verdicts=tuple(Verdict(v) for v in verdicts),
+            verdicts=tuple(_VERDICTS.get(v) or Verdict(v) for v in verdicts),
             deltas=tuple(deltas),
             baseline_tail=col(
                 np.full(len(names), np.nan) if baseline_tail is None else baseline_tail

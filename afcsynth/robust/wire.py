@@ -12,7 +12,8 @@ on a local cluster — about as much per member as a tenth of the evaluation its
 * :func:`remote_chunk` — what a worker runs: unpack, :func:`afcsynth.robust.evaluate.
   evaluate_chunk` with BLAS pinned (:func:`afcsynth._threads.blas_threads`), and pack the
   rows as one float block, the verdicts and the realised Δ stacked by order;
-* :func:`unpack_rows` — the client's side: the columns of one chunk.
+* :func:`unpack_part` and :func:`join_rows` — the client's side: each chunk unpacked as
+  it arrives, the table built once from all of them.
 
 The realisations are rebuilt from the same floats (views of the stacked arrays, read-only),
 so a table evaluated on a worker is bit for bit the one evaluated in-process.
@@ -35,11 +36,13 @@ __all__ = [
     "PackedMembers",
     "PackedRows",
     "PackedSystems",
+    "RowsPart",
+    "join_rows",
     "pack_members",
     "pack_systems",
     "remote_chunk",
     "unpack_members",
-    "unpack_rows",
+    "unpack_part",
     "unpack_systems",
     "warm_worker",
 ]
@@ -96,10 +99,7 @@ def pack_systems(systems: Sequence[Siso]) -> PackedSystems:
 def _trusted(a: FloatArray, b: FloatArray, c: FloatArray, d: float) -> Siso:
     """A Siso of arrays that already passed its checks (read-only views, no copy)."""
     out = object.__new__(Siso)
-    object.__setattr__(out, "A", a)
-    object.__setattr__(out, "B", b)
-    object.__setattr__(out, "C", c)
-    object.__setattr__(out, "D", d)
+    out.__dict__.update(A=a, B=b, C=c, D=d)  # one call for the frozen fields
     return out
 
 
@@ -202,35 +202,55 @@ def remote_chunk(data: Any, packed: PackedMembers) -> PackedRows:
     return PackedRows(columns, tuple(v.value for v in table.verdicts), pack_systems(table.deltas))
 
 
-def unpack_rows(parts: Sequence[PackedRows], specs: Sequence[Any]) -> SampleTable:
-    """The SampleTable of the packed chunks ``parts`` of ``specs`` (in order), built once.
+@dataclass(frozen=True)
+class RowsPart:
+    """A chunk's rows unpacked on the client (:func:`unpack_part`), ready to be joined."""
+
+    columns: FloatArray
+    verdicts: tuple[str, ...]
+    orders: NDArray[np.int64]
+    deltas: list[Siso]
+
+
+def unpack_part(part: PackedRows) -> RowsPart:
+    """The rows of one packed chunk, unpacked (done as each chunk arrives, so that the
+    client's work overlaps the workers' instead of following the last chunk).
 
     Parameters
     ----------
-    parts : sequence of PackedRows
-        What :func:`remote_chunk` returned for consecutive chunks of ``specs``.
+    part : PackedRows
+        What :func:`remote_chunk` returned for the chunk.
+    """
+    order = np.empty(part.deltas.count, dtype=np.int64)
+    for idx, a, *_ in part.deltas.groups:
+        order[idx] = a.shape[1]
+    return RowsPart(part.columns, part.verdicts, order, unpack_systems(part.deltas))
+
+
+def join_rows(parts: Sequence[RowsPart], specs: Sequence[Any]) -> SampleTable:
+    """The SampleTable of the unpacked chunks ``parts`` of ``specs`` (in order), built once.
+
+    Parameters
+    ----------
+    parts : sequence of RowsPart
+        :func:`unpack_part` of what :func:`remote_chunk` returned for consecutive chunks
+        of ``specs``.
     specs : sequence of DeltaSpec
         The members (their names and kinds).
     """
-    deltas: list[Siso] = []
-    orders: list[NDArray[np.int64]] = []
-    for part in parts:
-        deltas += unpack_systems(part.deltas)
-        order = np.empty(part.deltas.count, dtype=np.int64)
-        for idx, a, *_ in part.deltas.groups:
-            order[idx] = a.shape[1]
-        orders.append(order)
     if parts:
         block = np.concatenate([p.columns for p in parts], axis=1)
+        orders = np.concatenate([p.orders for p in parts])
     else:
         block = np.zeros((len(ROW_COLUMNS), 0))
+        orders = np.zeros(0, dtype=np.int64)
     cols = {name: block[i] for i, name in enumerate(ROW_COLUMNS)}
     return SampleTable.build(
         names=[s.name for s in specs],
         kinds=[s.kind for s in specs],
-        orders=np.concatenate(orders) if orders else np.zeros(0, dtype=np.int64),
+        orders=orders,
         verdicts=[v for p in parts for v in p.verdicts],
-        deltas=deltas,
+        deltas=[x for p in parts for x in p.deltas],
         **cols,
     )
 
