@@ -47,6 +47,7 @@ from afcsynth._threads import blas_threads
 from afcsynth.errors import AfcsynthError
 from afcsynth.robust.batch import LoopData
 from afcsynth.robust.evaluate import evaluate_chunk
+from afcsynth.robust.gc_freeze import objects_frozen
 from afcsynth.robust.sampling import DeltaSpec
 from afcsynth.robust.verdict import SampleTable
 from afcsynth.robust.wire import join_rows, pack_members, remote_chunk, unpack_part, warm_worker
@@ -235,36 +236,37 @@ def run_chunks(
     chunks = [list(specs[i : i + chunk_size]) for i in range(0, len(specs), chunk_size)]
     setup = 0.0
     bar = tqdm(total=len(specs), unit="Δ", desc="robustness", disable=not progress)
-    try:
-        if scheduler is None or (isinstance(scheduler, str) and scheduler in _LOCAL):
-            mode = _LOCAL[scheduler]
-            start = time.perf_counter()
-            parts = _run_local(mode, data, chunks, bar) if chunks else []
-            table = SampleTable.concatenate(parts)
-            address, workers = None, 1
-        elif isinstance(scheduler, str) and "://" not in scheduler:
-            raise ExecutorError(
-                f"scheduler = {scheduler!r} is neither 'synchronous', 'threads' nor an "
-                "address such as 'tcp://127.0.0.1:8786'."
-            )
-        else:
-            begin = time.perf_counter()
-            client, owned = _client(scheduler)
-            try:
-                shared = _setup(client, data)
+    with objects_frozen():  # the collector skips the heap that exists (gc_freeze)
+        try:
+            if scheduler is None or (isinstance(scheduler, str) and scheduler in _LOCAL):
+                mode = _LOCAL[scheduler]
                 start = time.perf_counter()
-                setup = start - begin
-                table = _run_distributed(client, shared, specs, chunks, bar)
-                wall = time.perf_counter() - start
-                client.cancel([shared])
-                address = str(client.scheduler.address)
-                workers = len(client.scheduler_info().get("workers", {}))
-            finally:
-                if owned:
-                    client.close()
-            mode = "distributed"
-    finally:
-        bar.close()
+                parts = _run_local(mode, data, chunks, bar) if chunks else []
+                table = SampleTable.concatenate(parts)
+                address, workers = None, 1
+            elif isinstance(scheduler, str) and "://" not in scheduler:
+                raise ExecutorError(
+                    f"scheduler = {scheduler!r} is neither 'synchronous', 'threads' nor an "
+                    "address such as 'tcp://127.0.0.1:8786'."
+                )
+            else:
+                begin = time.perf_counter()
+                client, owned = _client(scheduler)
+                try:
+                    shared = _setup(client, data)
+                    start = time.perf_counter()
+                    setup = start - begin
+                    table = _run_distributed(client, shared, specs, chunks, bar)
+                    wall = time.perf_counter() - start
+                    client.cancel([shared])
+                    address = str(client.scheduler.address)
+                    workers = len(client.scheduler_info().get("workers", {}))
+                finally:
+                    if owned:
+                        client.close()
+                mode = "distributed"
+        finally:
+            bar.close()
     if mode != "distributed":
         wall = time.perf_counter() - start
     info = ExecutorInfo(mode, address, workers, len(chunks), chunk_size, wall, setup)

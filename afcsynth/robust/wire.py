@@ -181,7 +181,8 @@ def remote_chunk(data: Any, packed: PackedMembers) -> PackedRows:
     BLAS is pinned by :func:`afcsynth._threads.blas_threads` for the loop's size (one
     thread at these sizes), whatever the worker's environment, and the allocator's
     thresholds raised for the chunk where Dask's nanny fixed them
-    (:func:`afcsynth.robust.allocator.roomy_heap`).
+    (:func:`afcsynth.robust.allocator.roomy_heap`); the cyclic collector leaves the
+    worker's own objects alone meanwhile (:func:`afcsynth.robust.gc_freeze.objects_frozen`).
 
     Parameters
     ----------
@@ -193,10 +194,11 @@ def remote_chunk(data: Any, packed: PackedMembers) -> PackedRows:
     from afcsynth._threads import blas_threads
     from afcsynth.robust.allocator import roomy_heap
     from afcsynth.robust.evaluate import evaluate_chunk
+    from afcsynth.robust.gc_freeze import objects_frozen
 
-    specs = unpack_members(packed)
     states = int(np.shape(data.A)[0]) + int(np.shape(data.Ac)[0])
-    with roomy_heap(), blas_threads(states):
+    with objects_frozen(), roomy_heap(), blas_threads(states):
+        specs = unpack_members(packed)
         table = evaluate_chunk(data, specs)
     columns = np.stack([np.asarray(getattr(table, c), dtype=float) for c in ROW_COLUMNS])
     return PackedRows(columns, tuple(v.value for v in table.verdicts), pack_systems(table.deltas))
