@@ -19,7 +19,8 @@ Both accept any system :func:`afcsynth.lti.state_space` accepts: a
 ``control.StateSpace``, a ``control.TransferFunction``, a tuple ``(A, B, C, D)`` of real
 arrays, a ``(num, den)`` pair or an :class:`afcsynth.Plant`. They are built on the
 balanced quasi-triangular form of :mod:`afcsynth.lti._triangular`, which
-:func:`afcsynth.lti.frequency_response` shares.
+:func:`afcsynth.lti.frequency_response` shares. From 2 to 64 states :func:`hinf_norm` runs
+in C when :data:`COMPILED` (:mod:`afcsynth._norm_compiled`: the kernel, its limits).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.optimize
 
+from afcsynth import _norm_compiled as _compiled
 from afcsynth import _norm_start as _start
 from afcsynth._hamiltonian import crossings as _crossings
 from afcsynth._threads import blas_threads
@@ -40,12 +42,14 @@ from afcsynth.lti._triangular import QuasiTriangular as _System
 from afcsynth.lti._triangular import evaluate as _freqresp
 from afcsynth.lti.convert import state_space
 
-__all__ = ["UnsupportedSystemError", "hinf_norm", "sigma_max"]
+__all__ = ["COMPILED", "UnsupportedSystemError", "hinf_norm", "sigma_max"]
 
 FloatArray = npt.NDArray[np.float64]
 ComplexArray = npt.NDArray[np.complex128]
 
 _EPS = float(np.finfo(float).eps)
+
+COMPILED: bool = _compiled.AVAILABLE  # the C kernel is built (else: the Python path)
 
 #: A pole counts as unstable when ``Re(p) >= -_STAB_TOL * max(|p|, ||A||_1)``
 #: (``A`` balanced), i.e. poles on the axis up to rounding are unstable.
@@ -342,6 +346,8 @@ def hinf_norm(system: Any, *, rtol: float = 1e-8) -> tuple[float, float]:
     closed = _start.first_order(*abcd)
     if closed is not None:
         return closed
+    if COMPILED and (found := _compiled.hinf_norm(*abcd, tol)) is not None:
+        return found
     with blas_threads(abcd[0].shape[0]):
         return _hinf_norm(_start.prepare(*abcd), tol)
 

@@ -14,6 +14,7 @@ import pytest
 
 import afcsynth._hamiltonian as ham
 from afcsynth import _norm_start as start
+from afcsynth import norms
 from afcsynth.norms import _level_set, hinf_norm, sigma_max
 from benchmarks import norms_bench
 
@@ -37,7 +38,9 @@ def test_quick_ratio_against_ab13dd() -> None:
 
 
 def test_one_hamiltonian_eigenproblem_per_norm(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The start point is the peak: the first level test certifies (the time at n ≥ 20)."""
+    """The start point is the peak: the first level test certifies (the time at n ≥ 20).
+    On the Python path; tests/test_norms_compiled.py counts the compiled kernel's."""
+    monkeypatch.setattr(norms, "COMPILED", False)
     calls = [0]
     real = ham.hamiltonian_eigs
 

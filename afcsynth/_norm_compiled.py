@@ -1,0 +1,65 @@
+"""The compiled kernel of :func:`afcsynth.norms.hinf_norm` for small systems (issue 18 item 6).
+
+``afcsynth/_hinf_small.c`` runs the whole norm of a system of 2 to :data:`MAX_STATES`
+states in one call, with the steps of the Python path (the balancing of
+:func:`afcsynth._norm_start.prepare`, one real Schur form by dgees, the poles, the
+stability test and the seeds of :mod:`afcsynth.norms`, σ_max by the quasi-triangular back
+substitution of :func:`afcsynth.lti._triangular.evaluate`, the level test of
+:func:`afcsynth._hamiltonian.crossings` with its explicit Hamiltonian and its
+"imaginary" classification). One difference: the start point is polished by Newton steps
+on σ_max of the Schur form itself instead of the eigenbasis (which on the Python path
+only locates peaks; every value there is σ_max of the Schur form too).
+
+The kernel answers None for what it does not handle — A with more than one strongly
+connected component, a D that needs the even pencil (σ_max(D) > γ/2, e.g. a peak at
+infinity), B = 0 or C = 0, a non-finite number, a LAPACK failure, the iteration limit —
+and the caller then runs the Python path unchanged. It uses the CPython C API and the
+buffer protocol only and takes LAPACK from SciPy's ``scipy.linalg.cython_lapack``
+capsules at import time, so it links against nothing but Python; ``setup.py`` builds it
+as an optional extension, and on a machine without a C compiler :data:`AVAILABLE` is
+False and every norm takes the Python path (with the times docs/performance.md gives
+for it).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["AVAILABLE", "MAX_STATES", "hamiltonian_count", "hinf_norm"]
+
+try:
+    from afcsynth import _hinf_small
+except ImportError:  # built without a C compiler (or a SciPy without the LAPACK capsules)
+    _hinf_small = None  # type: ignore[assignment]
+
+#: Whether the extension ``afcsynth._hinf_small`` is built and loads.
+AVAILABLE: bool = _hinf_small is not None
+
+#: Largest order the kernel takes: LAPACK's dgees and dhseqr stay on their unblocked paths
+#: (below NMIN = 75, so the Schur form is the one scipy computes); measured within 2× of
+#: AB13DD up to order 50 (docs/performance.md).
+MAX_STATES = 64
+
+
+def hinf_norm(a: Any, b: Any, c: Any, d: Any, tol: float) -> tuple[float, float] | None:
+    """``(value, peak)`` of :func:`afcsynth.norms.hinf_norm` from the kernel, or None.
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        Validated 2-D float64 arrays (n×n, n×m, p×n, p×m), any strides.
+    tol : float
+        The relative tolerance, checked by the caller (``0 < tol < 1``).
+
+    No blas_threads context: it costs ~8 µs, a third of the whole call at n = 2, and
+    the kernel's LAPACK calls on matrices of at most 128 rows take their unblocked
+    paths (docs/performance.md measures both thread settings).
+    """
+    if _hinf_small is None or not 2 <= a.shape[0] <= MAX_STATES:
+        return None
+    return _hinf_small.hinf(a, b, c, d, tol)
+
+
+def hamiltonian_count() -> int:
+    """Hamiltonian eigenvalue problems the kernel has solved since import (0 without it)."""
+    return 0 if _hinf_small is None else _hinf_small.hamiltonian_count()

@@ -1,0 +1,173 @@
+"""The compiled kernel of `hinf_norm` (afcsynth/_hinf_small.c, issue 18 item 6) against the
+Python path on the same systems, against an independent Hamiltonian check and AB13DD."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import afcsynth._hamiltonian as ham
+from afcsynth import _norm_compiled as kernel
+from afcsynth import _norm_start as start
+from afcsynth import norms
+from afcsynth.norms import hinf_norm, sigma_max
+from benchmarks import norms_bench
+
+pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="afcsynth._hinf_small not built")
+
+RTOL = 1e-8
+
+
+def _lightly_damped(rng: np.random.Generator, n: int) -> np.ndarray:
+    """A dense A with modal blocks of damping ζ = 10^U(−6, −3) (one real pole if n is odd)."""
+    blocks = []
+    while sum(x.shape[0] for x in blocks) < n:
+        if n - sum(x.shape[0] for x in blocks) >= 2:
+            wn, z = 10 ** rng.uniform(-2, 2), 10 ** rng.uniform(-6, -3)
+            re, im = -z * wn, wn * math.sqrt(1 - z * z)
+            blocks.append(np.array([[re, im], [-im, re]]))
+        else:
+            blocks.append(np.array([[-(10 ** rng.uniform(-2, 2))]]))
+    t = np.linalg.qr(rng.normal(size=(n, n)))[0] @ np.diag(10 ** rng.uniform(-0.5, 0.5, n))
+    return np.linalg.solve(t, scipy.linalg.block_diag(*blocks) @ t)
+
+
+def _campaign(count: int, seed: int) -> list[tuple[np.ndarray, ...]]:
+    """Orders 2–20 (one in ten 21–64); a third lightly damped, one in five with gains up
+    to 1e4, one in twelve unstable; SISO/MIMO and D ≠ 0 as `norms_bench.random_order`."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(count):
+        n = int(rng.integers(21, 65)) if i % 10 == 9 else int(rng.integers(2, 21))
+        a, b, c, d = norms_bench.random_order(rng, n)
+        if i % 3 == 0:
+            a = _lightly_damped(rng, n)
+        if i % 5 == 1:
+            b = b * 10.0 ** rng.uniform(2, 4)
+        if i % 12 == 5:  # shift the least stable pole into the right half-plane
+            a = a + (0.5 - float(np.max(np.linalg.eigvals(a).real))) * np.eye(n)
+        out.append((a, b, c, d))
+    return out
+
+
+def _python_path(monkeypatch: pytest.MonkeyPatch, s: tuple[np.ndarray, ...]) -> tuple:
+    with monkeypatch.context() as mp:
+        mp.setattr(norms, "COMPILED", False)
+        return hinf_norm(s)
+
+
+def test_compiled_against_the_python_path_on_540_systems(monkeypatch: pytest.MonkeyPatch) -> None:
+    systems = _campaign(540, 18)
+    diffs, handled, unstable = [], 0, 0
+    for i, s in enumerate(systems):
+        got = kernel.hinf_norm(*s, RTOL)
+        ref = _python_path(monkeypatch, s)
+        if got is None:
+            continue
+        handled += 1
+        value, peak = got
+        assert (value, peak) == hinf_norm(s)  # the dispatch returns the kernel's answer
+        if math.isinf(ref[0]):
+            unstable += 1
+            assert math.isinf(value), i
+            assert peak == pytest.approx(ref[1], rel=1e-12, abs=1e-300), i
+            continue
+        assert math.isfinite(value), i
+        assert value >= ref[0] * (1 - 1e-8), (i, value, ref)  # never below Python's bound
+        diffs.append(abs(value - ref[0]) / ref[0])
+        at = float(sigma_max(s, [peak])[0])
+        assert at == pytest.approx(value, rel=1e-12), (i, at, value)  # attained at the peak
+        # certified, independently: Python's Hamiltonian at (1 + rtol)·value flags no
+        # frequency (nor midpoint) where σ_max exceeds the level
+        level = (1 + RTOL) * value
+        ws = ham.crossings(start.prepare(*s), level)
+        if ws.size:
+            test = np.concatenate([ws, 0.5 * (ws[:-1] + ws[1:])])
+            assert float(np.max(sigma_max(s, test))) <= level, i
+    assert handled >= 0.9 * len(systems), handled
+    assert unstable >= 30, unstable
+    assert float(np.median(diffs)) < 1e-12, np.median(diffs)
+    assert max(diffs) <= 2e-8, max(diffs)
+
+
+def test_agrees_with_ab13dd() -> None:
+    pytest.importorskip("slycot")
+    rel = []
+    for s in _campaign(120, 7):
+        value, _ = hinf_norm(s)
+        if not math.isfinite(value):
+            continue
+        ref = norms_bench.ab13dd(*s)
+        assert value == pytest.approx(ref, rel=1e-6)
+        rel.append(abs(value - ref) / ref)
+    # 8.7e−11 here, the Python path's too (it agrees with the kernel to 1e−12): these
+    # systems are more lightly damped than test_norms_performance's, where AB13DD's own
+    # accuracy is the limit (docs/performance.md)
+    assert float(np.median(rel)) < 1e-9
+
+
+def test_closed_forms() -> None:
+    # 1/(s² + s + 1): 2/√3 at 1/√2; 1/(s² + 2ζs + 1), ζ = 1e−4: 1/(2ζ√(1 − ζ²)) at √(1 − 2ζ²)
+    a = np.array([[0.0, 1.0], [-1.0, -1.0]])
+    b, c, d = np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]]), np.zeros((1, 1))
+    value, peak = kernel.hinf_norm(a, b, c, d, RTOL)  # type: ignore[misc]
+    assert value == pytest.approx(2 / math.sqrt(3), rel=1e-15)
+    assert peak == pytest.approx(1 / math.sqrt(2), rel=1e-7)  # a flat maximum
+    z = 1e-4
+    a = np.array([[0.0, 1.0], [-1.0, -2 * z]])
+    value, peak = kernel.hinf_norm(a, b, c, d, RTOL)  # type: ignore[misc]
+    assert value == pytest.approx(1 / (2 * z * math.sqrt(1 - z * z)), rel=1e-12)
+    assert peak == pytest.approx(math.sqrt(1 - 2 * z * z), rel=1e-12)
+    # the marginally stable 1/(s² + 1): unstable by the documented rule, |Im p| = 1
+    assert kernel.hinf_norm(np.array([[0.0, 1.0], [-1.0, 0.0]]), b, c, d, RTOL) == (math.inf, 1.0)
+
+
+def test_strided_arrays_and_what_the_kernel_leaves_to_python() -> None:
+    rng = np.random.default_rng(3)
+    a, b, c, d = norms_bench.random_order(rng, 6)
+    big = np.zeros((12, 12))
+    big[::2, ::2] = a  # a strided view of the same numbers
+    assert kernel.hinf_norm(big[::2, ::2], b, c, d, RTOL) == kernel.hinf_norm(a, b, c, d, RTOL)
+    # two strongly connected components (block triangular A): the Python path
+    a2 = scipy.linalg.block_diag(a[:3, :3] - 10 * np.eye(3), a[3:, 3:] - 10 * np.eye(3))
+    assert kernel.hinf_norm(a2, b, c, d, RTOL) is None
+    # the peak at infinity (σ_max(D) > γ/2 needs the pencil): the Python path
+    small_b, big_d = 1e-9 * b, np.ones((c.shape[0], b.shape[1]))
+    assert kernel.hinf_norm(a, small_b, c, big_d, RTOL) is None
+    assert 1.0 <= hinf_norm((a, small_b, c, big_d))[0] < 1.01  # the Python path answers
+    # outside 2..MAX_STATES, non-float64, B = 0: None
+    assert kernel.hinf_norm(np.eye(1) * -1.0, b[:1], c[:, :1], d, RTOL) is None
+    assert kernel.hinf_norm(a.astype(np.float32), b, c, d, RTOL) is None
+    assert kernel.hinf_norm(a, 0 * b, c, d, RTOL) is None
+    n = kernel.MAX_STATES + 1
+    assert kernel.hinf_norm(-np.eye(n), np.ones((n, 1)), np.ones((1, n)), d[:1, :1], RTOL) is None
+
+
+def test_fallback_python_path(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without the kernel (COMPILED False, or the kernel declining) hinf_norm takes the
+    Python path and still returns the norm: the same values to 1e−12 median."""
+    systems = _campaign(60, 21)
+    with_kernel = [hinf_norm(s) for s in systems]
+    before = kernel.hamiltonian_count()
+    monkeypatch.setattr(norms, "COMPILED", False)
+    without = [hinf_norm(s) for s in systems]
+    assert kernel.hamiltonian_count() == before  # the kernel was not called
+    monkeypatch.setattr(norms, "COMPILED", True)
+    monkeypatch.setattr(kernel, "hinf_norm", lambda *args: None)  # declines everything
+    declined = [hinf_norm(s) for s in systems]
+    assert declined == without
+    pairs = zip(with_kernel, without, strict=True)
+    rel = [abs(x[0] - y[0]) / y[0] for x, y in pairs if y[0] < math.inf]
+    assert float(np.median(rel)) < 1e-12 and max(rel) <= 2e-8
+
+
+def test_one_hamiltonian_eigenproblem_per_norm_in_the_kernel() -> None:
+    rng = np.random.default_rng(2)
+    systems = [norms_bench.random_order(rng, int(rng.integers(2, 21))) for _ in range(60)]
+    before = kernel.hamiltonian_count()
+    handled = sum(kernel.hinf_norm(*s, RTOL) is not None for s in systems)
+    assert handled >= 55
+    assert kernel.hamiltonian_count() - before <= 1.15 * handled
