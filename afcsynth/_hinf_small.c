@@ -13,14 +13,15 @@
  *                    2x2 blocks through the factored determinant (s - p1)(s - p2))
  *   start point      safeguarded Newton steps on dF/dw, F = sigma_max^2, as
  *                    afcsynth._norm_start.Modal.polish, but on the Schur form
- *   level test       afcsynth._hamiltonian.crossings at (1 + rtol) gamma (explicit
- *                    Hamiltonian, the same "imaginary" classification), then the test points
- *                    and midpoints of afcsynth.norms._modal_level_set
+ *   level test       afcsynth._hamiltonian.crossings at (1 + rtol) gamma (the explicit
+ *                    Hamiltonian, or the even pencil if sigma_max(D) > gamma / 2; the same
+ *                    "imaginary" classification), then the test points and midpoints of
+ *                    afcsynth.norms._modal_level_set
  *
  * hinf(a, b, c, d, rtol) returns (value, peak), or None for anything it does not handle
- * (n < 2 or n > NMAX, p = 0 or m = 0, B = 0 or C = 0, more than one strongly connected
- * component, a D that needs the even pencil, a non-finite number, LAPACK info != 0, the
- * iteration limit): the caller then runs the Python path. LAPACK comes from SciPy's
+ * (n < 1 or n > NMAX, p or m outside 1..PMMAX, B = 0 or C = 0, more than one strongly
+ * connected component, a non-finite number, LAPACK info != 0, g_lb = 0, the iteration
+ * limit): the caller then runs the Python path. LAPACK comes from SciPy's
  * scipy.linalg.cython_lapack capsules, so the module links against nothing but Python.
  */
 #define PY_SSIZE_T_CLEAN
@@ -39,6 +40,8 @@ typedef void dgees_t(char *, char *, dselect2_t *, int *, double *, int *, int *
 typedef void dgeev_t(char *, char *, int *, double *, int *, double *, double *, double *,
                      int *, double *, int *, double *, int *, int *);
 typedef void dgesv_t(int *, int *, double *, int *, int *, double *, int *, int *);
+typedef void dggev_t(char *, char *, int *, double *, int *, double *, int *, double *, double *,
+                     double *, double *, int *, double *, int *, double *, int *, int *);
 typedef void zgesvd_t(char *, char *, int *, int *, cplx *, int *, double *, cplx *, int *,
                       cplx *, int *, cplx *, int *, double *, int *);
 
@@ -47,8 +50,11 @@ static dgees_t *p_dgees;
 static dgeev_t *p_dgeev;
 static dgesv_t *p_dgesv;
 static zgesvd_t *p_zgesvd;
+static dggev_t *p_dggev;
 
 #define NMAX 64         /* largest order handled (afcsynth._norm_start.SMALL) */
+#define PMMAX 64        /* largest number of inputs, of outputs */
+#define MAXF (4 * NMAX + 4 * PMMAX + 8) /* test frequencies per level test, at most */
 #define MAX_ITER 60     /* afcsynth.norms._MAX_ITER */
 #define NPOLISH 8       /* afcsynth.norms._POLISH */
 #define POLISH_ITER 30  /* afcsynth._norm_start._POLISH_ITER */
@@ -297,7 +303,7 @@ static int best_index(const double *w, const double *g, int k) {
 /* The NPOLISH best positive finite w by g (stable order), sorted, candidates within 0.1 %
  * merged (afcsynth.norms._polished); writes them to top, returns their number. */
 static int top_candidates(const double *w, const double *g, int k, double *top) {
-    int idx[4 * NMAX + 8], cnt = 0;
+    int idx[MAXF], cnt = 0;
     for (int i = 0; i < k; i++)
         if (w[i] > 0.0 && isfinite(w[i])) idx[cnt++] = i;
     for (int i = 1; i < cnt; i++) { /* stable insertion sort by -g */
@@ -405,12 +411,12 @@ static int setup(Sys *s, double *work, int lwork) {
     if (!strongly_connected(s->a, n)) return -1;
 
     memcpy(s->t, s->a, sizeof(double) * (size_t)n * n);
-    if (n == 2) { /* a component of two states is kept as given: one 2x2 block */
-        memset(s->q, 0, sizeof(double) * 4);
-        s->q[0] = s->q[3] = 1.0;
+    if (n <= 2) { /* a component of one or two states is kept as given: one block */
+        memset(s->q, 0, sizeof(double) * (size_t)n * n);
+        for (int i = 0; i < n; i++) s->q[i + (size_t)i * n] = 1.0;
         s->nblk = 1;
         s->bstart[0] = 0;
-        s->bsize[0] = 2;
+        s->bsize[0] = n;
     } else {
         char jobvs = 'V', sort = 'N';
         int sdim = 0, bwork[NMAX];
@@ -466,14 +472,85 @@ static int setup(Sys *s, double *work, int lwork) {
 
 /* --------------------------------------------------------------------- the level test */
 
-/* Frequencies w >= 0 where a singular value of G(jw) may equal gamma (_hamiltonian.crossings
- * with the explicit Hamiltonian): their number, -1 on failure, -2 if the pencil is needed. */
+static int classify(const double *wr, const double *wi, int k, double hnorm, double *out) {
+    int cnt = 0;
+    for (int i = 0; i < k; i++) {
+        double mag = hypot(wr[i], wi[i]);
+        double tol = IMAG_RTOL * mag + IMAG_ATOL_EPS * EPS * hnorm;
+        if (fabs(wr[i]) <= tol) out[cnt++] = fabs(wi[i]);
+    }
+    return unique(out, cnt);
+}
+
+/* The even pencil of _hamiltonian.hamiltonian_eigs (no inversion of gamma^2 I - D^T D). */
+static int pencil_crossings(Sys *s, double gamma, double *out, double *work, int lwork) {
+    int n = s->n, m = s->m, p = s->p, N = 2 * n + m + p, info = 0;
+    int i1 = n, i2 = 2 * n, i3 = 2 * n + m;
+    double rg = sqrt(gamma);
+    double *mm = work, *nn = mm + (size_t)N * N, *ar = nn + (size_t)N * N, *ai = ar + N;
+    double *be = ai + N, *w2 = be + N, dummy = 0.0;
+    int lw = lwork - (int)(2 * (size_t)N * N) - 3 * N, one = 1;
+    memset(mm, 0, sizeof(double) * 2 * (size_t)N * N);
+#define M(i, j) mm[(i) + (size_t)(j) * N]
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) {
+            M(i, j) = s->a[i + (size_t)j * n];
+            M(i1 + i, i1 + j) = -s->a[j + (size_t)i * n];
+        }
+    for (int j = 0; j < m; j++)
+        for (int i = 0; i < n; i++) {
+            double bs = s->b[i + (size_t)j * n] / rg;
+            M(i, i2 + j) = bs;
+            M(i2 + j, i1 + i) = bs;
+        }
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < p; i++) {
+            double cs = s->c[i + (size_t)j * p] / rg;
+            M(i1 + j, i3 + i) = -cs;
+            M(i3 + i, j) = cs;
+        }
+    for (int j = 0; j < m; j++)
+        for (int i = 0; i < p; i++) {
+            double ds = s->d[i + (size_t)j * p] / gamma;
+            M(i2 + j, i3 + i) = ds;
+            M(i3 + i, i2 + j) = ds;
+        }
+    for (int j = 0; j < m; j++) M(i2 + j, i2 + j) = -1.0;
+    for (int i = 0; i < p; i++) M(i3 + i, i3 + i) = -1.0;
+#undef M
+    for (int i = 0; i < i2; i++) nn[i + (size_t)i * N] = 1.0;
+    double hnorm = 0.0;
+    for (int j = 0; j < N; j++) {
+        double acc = 0.0;
+        for (int i = 0; i < N; i++) acc += fabs(mm[i + (size_t)j * N]);
+        if (acc > hnorm) hnorm = acc;
+    }
+    if (!isfinite(hnorm)) return -1;
+    char jn = 'N';
+    hamiltonian_count++;
+    p_dggev(&jn, &jn, &N, mm, &N, nn, &N, ar, ai, be, &dummy, &one, &dummy, &one, w2, &lw, &info);
+    if (info != 0) return -1;
+    int k = 0;
+    for (int i = 0; i < N; i++) { /* lam = alpha / beta, finite ones (beta != 0) */
+        if (be[i] == 0.0) continue;
+        cplx lam = CMPLX(ar[i], ai[i]) / be[i];
+        if (!isfinite(creal(lam)) || !isfinite(cimag(lam))) continue;
+        ar[k] = creal(lam);
+        ai[k] = cimag(lam);
+        k++;
+    }
+    return classify(ar, ai, k, hnorm, out);
+}
+
+/* Frequencies w >= 0 where a singular value of G(jw) may equal gamma (_hamiltonian.crossings:
+ * the explicit Hamiltonian, or the even pencil if sigma_max(D) > gamma / 2): their number,
+ * or -1 on failure. */
 static int crossings(Sys *s, double gamma, double d_sigma, double *out, double *work, int lwork) {
     int n = s->n, m = s->m, p = s->p, n2 = 2 * n, info = 0;
     int zero_d = 1;
     for (int i = 0; i < p * m; i++)
         if (s->d[i] != 0.0) zero_d = 0;
-    if (!zero_d && !(d_sigma / gamma <= 0.5)) return -2;
+    if (!zero_d && !(d_sigma / gamma <= 0.5)) return pencil_crossings(s, gamma, out, work, lwork);
     double rg = sqrt(gamma);
     double *h = work, *rest = work + (size_t)n2 * n2;
 #define H(i, j) h[(i) + (size_t)(j) * n2]
@@ -555,13 +632,7 @@ static int crossings(Sys *s, double gamma, double d_sigma, double *out, double *
     hamiltonian_count++;
     p_dgeev(&jn, &jn, &n2, h, &n2, wr, wi, &dummy, &one, &dummy, &one, w2, &lw, &info);
     if (info != 0) return -1;
-    int cnt = 0;
-    for (int i = 0; i < n2; i++) {
-        double mag = hypot(wr[i], wi[i]);
-        double tol = IMAG_RTOL * mag + IMAG_ATOL_EPS * EPS * hnorm;
-        if (fabs(wr[i]) <= tol) out[cnt++] = fabs(wi[i]);
-    }
-    return unique(out, cnt);
+    return classify(wr, wi, n2, hnorm, out);
 }
 
 /* --------------------------------------------------------------------------- the norm */
@@ -643,7 +714,7 @@ static int norm(Sys *s, double tol, double *work, int lwork, double *value, doub
     if (!(g_lb > 0.0) || !isfinite(g_lb)) return 1;
 
     /* level-set iteration (_modal_level_set, every value on the Schur form) */
-    double ws[2 * NMAX + 2], mid[4 * NMAX + 4], gm[4 * NMAX + 4];
+    double ws[MAXF], mid[MAXF], gm[MAXF];
     for (int it = 0; it < MAX_ITER; it++) {
         double gamma = (1.0 + tol) * g_lb;
         int nw = crossings(s, gamma, d_sigma, ws, work, lwork);
@@ -722,13 +793,14 @@ static PyObject *py_hinf(PyObject *self, PyObject *args) {
     double tol;
     if (!PyArg_ParseTuple(args, "OOOOd:hinf", &oa, &ob, &oc, &od, &tol)) return NULL;
     int n, n2, m, p, pm2, mm2;
-    if (get_matrix(oa, 0, 0, 0, NULL, &n, &n2) || n != n2 || n < 2 || n > NMAX) Py_RETURN_NONE;
-    if (get_matrix(od, 0, 0, 0, NULL, &p, &m) || p < 1 || m < 1) Py_RETURN_NONE;
+    if (get_matrix(oa, 0, 0, 0, NULL, &n, &n2) || n != n2 || n < 1 || n > NMAX) Py_RETURN_NONE;
+    if (get_matrix(od, 0, 0, 0, NULL, &p, &m) || p < 1 || m < 1 || p > PMMAX || m > PMMAX)
+        Py_RETURN_NONE;
     (void)pm2;
     (void)mm2;
     int mx = p > m ? p : m, mn = p < m ? p : m, n2h = 2 * n;
     /* workspace sizes */
-    int lwork_dgees = 0, lwork_dgeev = 0, lwork_z = 0, info = 0, one = 1;
+    int lwork_dgees = 0, lwork_dgeev = 0, lwork_dggev = 0, lwork_z = 0, info = 0, one = 1;
     double q1 = 0.0, dummy = 0.0;
     {
         char jv = 'V', sn = 'N', jn = 'N';
@@ -740,6 +812,12 @@ static PyObject *py_hinf(PyObject *self, PyObject *args) {
         p_dgeev(&jn, &jn, &n2h, &dummy, &n2h, &dummy, &dummy, &dummy, &one, &dummy, &one, &q1,
                 &(int){-1}, &info);
         lwork_dgeev = info == 0 ? (int)q1 + 1 : 0;
+        q1 = 0.0;
+        int np_ = 2 * n + m + p;
+        p_dggev(&jn, &jn, &np_, &dummy, &np_, &dummy, &np_, &dummy, &dummy, &dummy, &dummy, &one,
+                &dummy, &one, &q1, &(int){-1}, &info);
+        lwork_dggev = info == 0 ? (int)q1 + 1 : 0;
+        if (lwork_dggev < 8 * np_) lwork_dggev = 8 * np_;
         if (!lwork_dgees || !lwork_dgeev) Py_RETURN_NONE;
         cplx zq = 0.0, zd = 0.0;
         char js = 'S';
@@ -755,6 +833,8 @@ static PyObject *py_hinf(PyObject *self, PyObject *args) {
     size_t lwork = ham + 2 * (size_t)n2h + (size_t)lwork_dgeev + extra + 8;
     size_t need_setup = (size_t)(n + 1) * (n + 1) + (n + 1) + 2 * (size_t)n + (size_t)lwork_dgees;
     if (lwork < need_setup) lwork = need_setup;
+    size_t npen = 2 * (size_t)n + m + p, need_pencil = 2 * npen * npen + 3 * npen + lwork_dggev;
+    if (lwork < need_pencil) lwork = need_pencil;
     size_t doubles = 4 * nn + 2 * nm + 2 * pn + pmz + lwork + (size_t)mn + 5 * (size_t)mn + 2 * mx;
     size_t cplxs = (size_t)n + 3 * nm + 3 * pmz + pmz + (size_t)p * mn + (size_t)mn * m +
                    (size_t)lwork_z;
@@ -850,8 +930,9 @@ PyMODINIT_FUNC PyInit__hinf_small(void) {
     p_dgeev = p_dgees ? (dgeev_t *)capsule_pointer(capi, "dgeev") : NULL;
     p_dgesv = p_dgeev ? (dgesv_t *)capsule_pointer(capi, "dgesv") : NULL;
     p_zgesvd = p_dgesv ? (zgesvd_t *)capsule_pointer(capi, "zgesvd") : NULL;
+    p_dggev = p_zgesvd ? (dggev_t *)capsule_pointer(capi, "dggev") : NULL;
     Py_DECREF(capi);
-    if (!p_zgesvd) return NULL;
+    if (!p_dggev) return NULL;
     PyObject *mod = PyModule_Create(&module);
     if (mod && PyModule_AddIntConstant(mod, "NMAX", NMAX) != 0) {
         Py_DECREF(mod);

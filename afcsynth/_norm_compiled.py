@@ -1,18 +1,19 @@
 """The compiled kernel of :func:`afcsynth.norms.hinf_norm` for small systems (issue 18 item 6).
 
-``afcsynth/_hinf_small.c`` runs the whole norm of a system of 2 to :data:`MAX_STATES`
-states in one call, with the steps of the Python path (the balancing of
-:func:`afcsynth._norm_start.prepare`, one real Schur form by dgees, the poles, the
+``afcsynth/_hinf_small.c`` runs the whole norm of a system of 1 to :data:`MAX_STATES`
+states (and at most 64 inputs and outputs) in one call, with the steps of the Python
+path (the balancing of :func:`afcsynth._norm_start.prepare`, one real Schur form by
+dgees, the poles, the
 stability test and the seeds of :mod:`afcsynth.norms`, σ_max by the quasi-triangular back
 substitution of :func:`afcsynth.lti._triangular.evaluate`, the level test of
-:func:`afcsynth._hamiltonian.crossings` with its explicit Hamiltonian and its
-"imaginary" classification). One difference: the start point is polished by Newton steps
+:func:`afcsynth._hamiltonian.crossings` with its explicit Hamiltonian or its even pencil
+and its "imaginary" classification). One difference: the start point is polished by Newton steps
 on σ_max of the Schur form itself instead of the eigenbasis (which on the Python path
 only locates peaks; every value there is σ_max of the Schur form too).
 
 The kernel answers None for what it does not handle — A with more than one strongly
-connected component, a D that needs the even pencil (σ_max(D) > γ/2, e.g. a peak at
-infinity), B = 0 or C = 0, a non-finite number, a LAPACK failure, the iteration limit —
+connected component (a block-triangular A: the Python path permutes it), B = 0 or C = 0,
+a flat zero response, a non-finite number, a LAPACK failure, the iteration limit —
 and the caller then runs the Python path unchanged. It uses the CPython C API and the
 buffer protocol only and takes LAPACK from SciPy's ``scipy.linalg.cython_lapack``
 capsules at import time, so it links against nothing but Python; ``setup.py`` builds it
@@ -55,7 +56,7 @@ def hinf_norm(a: Any, b: Any, c: Any, d: Any, tol: float) -> tuple[float, float]
     the kernel's LAPACK calls on matrices of at most 128 rows take their unblocked
     paths (docs/performance.md measures both thread settings).
     """
-    if _hinf_small is None or not 2 <= a.shape[0] <= MAX_STATES:
+    if _hinf_small is None or not 1 <= a.shape[0] <= MAX_STATES:
         return None
     return _hinf_small.hinf(a, b, c, d, tol)
 

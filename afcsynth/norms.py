@@ -19,7 +19,7 @@ Both accept any system :func:`afcsynth.lti.state_space` accepts: a
 ``control.StateSpace``, a ``control.TransferFunction``, a tuple ``(A, B, C, D)`` of real
 arrays, a ``(num, den)`` pair or an :class:`afcsynth.Plant`. They are built on the
 balanced quasi-triangular form of :mod:`afcsynth.lti._triangular`, which
-:func:`afcsynth.lti.frequency_response` shares. From 2 to 64 states :func:`hinf_norm` runs
+:func:`afcsynth.lti.frequency_response` shares. From 1 to 64 states :func:`hinf_norm` runs
 in C when :data:`COMPILED` (:mod:`afcsynth._norm_compiled`: the kernel, its limits).
 """
 

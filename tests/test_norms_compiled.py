@@ -36,12 +36,12 @@ def _lightly_damped(rng: np.random.Generator, n: int) -> np.ndarray:
 
 
 def _campaign(count: int, seed: int) -> list[tuple[np.ndarray, ...]]:
-    """Orders 2–20 (one in ten 21–64); a third lightly damped, one in five with gains up
+    """Orders 1–20 (one in ten 21–64); a third lightly damped, one in five with gains up
     to 1e4, one in twelve unstable; SISO/MIMO and D ≠ 0 as `norms_bench.random_order`."""
     rng = np.random.default_rng(seed)
     out = []
     for i in range(count):
-        n = int(rng.integers(21, 65)) if i % 10 == 9 else int(rng.integers(2, 21))
+        n = int(rng.integers(21, 65)) if i % 10 == 9 else int(rng.integers(1, 21))
         a, b, c, d = norms_bench.random_order(rng, n)
         if i % 3 == 0:
             a = _lightly_damped(rng, n)
@@ -69,7 +69,8 @@ def test_compiled_against_the_python_path_on_540_systems(monkeypatch: pytest.Mon
             continue
         handled += 1
         value, peak = got
-        assert (value, peak) == hinf_norm(s)  # the dispatch returns the kernel's answer
+        if start.first_order(*s) is None:  # (else the closed form answers first)
+            assert (value, peak) == hinf_norm(s)  # the dispatch returns the kernel's answer
         if math.isinf(ref[0]):
             unstable += 1
             assert math.isinf(value), i
@@ -134,16 +135,36 @@ def test_strided_arrays_and_what_the_kernel_leaves_to_python() -> None:
     # two strongly connected components (block triangular A): the Python path
     a2 = scipy.linalg.block_diag(a[:3, :3] - 10 * np.eye(3), a[3:, 3:] - 10 * np.eye(3))
     assert kernel.hinf_norm(a2, b, c, d, RTOL) is None
-    # the peak at infinity (σ_max(D) > γ/2 needs the pencil): the Python path
-    small_b, big_d = 1e-9 * b, np.ones((c.shape[0], b.shape[1]))
-    assert kernel.hinf_norm(a, small_b, c, big_d, RTOL) is None
-    assert 1.0 <= hinf_norm((a, small_b, c, big_d))[0] < 1.01  # the Python path answers
-    # outside 2..MAX_STATES, non-float64, B = 0: None
-    assert kernel.hinf_norm(np.eye(1) * -1.0, b[:1], c[:, :1], d, RTOL) is None
+    # outside 1..MAX_STATES, non-float64, B = 0: None
     assert kernel.hinf_norm(a.astype(np.float32), b, c, d, RTOL) is None
     assert kernel.hinf_norm(a, 0 * b, c, d, RTOL) is None
     n = kernel.MAX_STATES + 1
     assert kernel.hinf_norm(-np.eye(n), np.ones((n, 1)), np.ones((1, n)), d[:1, :1], RTOL) is None
+
+
+def test_peak_at_infinity_through_the_pencil(monkeypatch: pytest.MonkeyPatch) -> None:
+    # G = 1 − [(sI − A)⁻¹]₁₁ rises from 0.499 at DC to 1 at infinity: σ_max(D) > γ/2, the
+    # level test takes the even pencil, and the norm is σ_max(D) = 1 with peak inf
+    a = np.array([[-2.0, 0.1], [0.1, -3.0]])
+    b, c, d = np.array([[1.0], [0.0]]), np.array([[-1.0, 0.0]]), np.ones((1, 1))
+    before = kernel.hamiltonian_count()
+    assert kernel.hinf_norm(a, b, c, d, RTOL) == (1.0, math.inf)
+    assert kernel.hamiltonian_count() == before + 1  # one pencil, certified at once
+    assert _python_path(monkeypatch, (a, b, c, d)) == (1.0, math.inf)
+    # a MIMO D ≠ 0 with the peak near σ_max(D): the pencil too, the Python path's value
+    rng = np.random.default_rng(9)
+    for _ in range(20):
+        a, b, c, _ = norms_bench.random_order(rng, int(rng.integers(1, 9)))
+        b = 1e-3 * b / np.linalg.norm(b)
+        d = rng.normal(size=(c.shape[0], b.shape[1]))
+        got = kernel.hinf_norm(a, b, c, d, RTOL)
+        assert got is not None
+        ref = _python_path(monkeypatch, (a, b, c, d))
+        assert got[0] == pytest.approx(ref[0], rel=2e-8) and got[0] >= ref[0] * (1 - 1e-8)
+        if math.isfinite(got[1]):
+            assert float(sigma_max((a, b, c, d), [got[1]])[0]) == pytest.approx(got[0], rel=1e-12)
+        else:
+            assert got[0] == pytest.approx(float(np.linalg.norm(d, 2)), rel=1e-14)
 
 
 def test_fallback_python_path(monkeypatch: pytest.MonkeyPatch) -> None:

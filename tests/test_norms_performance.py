@@ -31,10 +31,13 @@ def _ratio(order: int, count: int, repeats: int = 3) -> float:
 
 
 def test_quick_ratio_against_ab13dd() -> None:
-    # measured here (load 3–14 on 2 cores): order 1 1.1–1.2×, order 20 3.3–3.9×, order 50
-    # 1.7–2.0×; before this work 40× at order 1, 7.0× at 20 and 3.4× at 50
-    assert _ratio(1, 40) < 4.0
-    assert _ratio(20, 12) < 8.0
+    # with the compiled kernel (afcsynth/_hinf_small.c), measured here (load ≈ 1 on 2
+    # cores, three runs each): order 1 1.21–1.22×, order 2 0.84–0.86×, order 20 0.78–0.80×;
+    # the Python path alone: 2.7× at order 1 (its MIMO systems with D ≠ 0), 28× at 2,
+    # 3.3–3.9× at 20 (docs/performance.md)
+    assert _ratio(1, 40) < 2.5
+    assert _ratio(2, 40) < 1.8
+    assert _ratio(20, 12) < 1.6
 
 
 def test_one_hamiltonian_eigenproblem_per_norm(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -59,7 +62,8 @@ def test_one_hamiltonian_eigenproblem_per_norm(monkeypatch: pytest.MonkeyPatch) 
 @pytest.mark.slow
 def test_within_two_of_ab13dd_at_50_and_ahead_from_200() -> None:
     # measured (one thread, session 5 after the merge, load ≈ 2): 1.85–1.96× at 50,
-    # 0.65–0.69× at 200, where the one Hamiltonian eigenproblem is most of both times
+    # 0.65–0.69× at 200, where the one Hamiltonian eigenproblem is most of both times;
+    # with the compiled kernel 1.05–1.07× at 50 (session 6, load ≈ 1)
     assert _ratio(50, 6) <= 2.0
     assert _ratio(200, 2, repeats=2) < 1.0
 
@@ -75,14 +79,12 @@ def test_target_ahead_of_ab13dd_from_order_100() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="issue 18 item 6 open below order 50: measured 27–29× (order 2), 17–19× (4), 9–11× (8), "
-    "3.3–3.9× (20) AB13DD's CPU time — the per-call numpy overhead of the set-up, the start "
-    "point and the level test (~300 numpy calls) against one Fortran call",
-    strict=False,
-)
 @pytest.mark.parametrize("order", [2, 4, 8, 12, 16, 20])
 def test_target_within_two_of_ab13dd_on_small_systems(order: int) -> None:
+    # met by the compiled kernel: 0.79–0.91× (load ≈ 1, three runs each); the Python path
+    # alone was 27–29× (order 2), 17–19× (4), 9–11× (8), 3.3–3.9× (20): ~300 numpy calls
+    if not norms.COMPILED:
+        pytest.skip("afcsynth._hinf_small not built: the Python path's times")
     assert _ratio(order, 40, repeats=5) <= 2.0
 
 
