@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import time
@@ -100,8 +101,24 @@ def _systems(order: int, seed: int) -> list[tuple[np.ndarray, ...]]:
     return [random_order(rng, order) for _ in range(_count(order))]
 
 
+@contextlib.contextmanager
+def python_path() -> Iterator[None]:
+    """``hinf_norm`` without its compiled kernel (what a machine without a C compiler runs)."""
+    from afcsynth import norms
+
+    saved = norms.COMPILED
+    norms.COMPILED = False
+    try:
+        yield
+    finally:
+        norms.COMPILED = saved
+
+
 def order_row(order: int, *, seed: int = 3, repeats: int = 5) -> dict[str, Any]:
-    """Mean time per system of hinf_norm and AB13DD at one order, both thread settings."""
+    """Mean time per system of hinf_norm and AB13DD at one order, both thread settings,
+    and of hinf_norm's Python path (one thread) where the compiled kernel takes the order."""
+    from afcsynth import _norm_compiled
+
     systems = _systems(order, seed)
     reps = repeats if order <= 50 else max(1, repeats // 2)
     ours = [afc.hinf_norm(s)[0] for s in systems]
@@ -115,6 +132,12 @@ def order_row(order: int, *, seed: int = 3, repeats: int = 5) -> dict[str, Any]:
         row[f"t_ours_{label}"] = t_ours
         row[f"t_ref_{label}"] = t_ref
         row[f"ratio_{label}"] = t_ours / t_ref
+    row["t_python"] = math.nan
+    if _norm_compiled.AVAILABLE and order <= _norm_compiled.MAX_STATES:
+        with _threads(1), python_path():
+            row["t_python"] = _best(lambda: [afc.hinf_norm(s) for s in systems], reps) / len(
+                systems
+            )
     row["median_rel"] = float(np.median(rel))
     row["max_rel"] = float(rel.max())
     row["ours_higher"] = bool(ours[int(np.argmax(rel))] >= ref[int(np.argmax(rel))])
@@ -122,6 +145,38 @@ def order_row(order: int, *, seed: int = 3, repeats: int = 5) -> dict[str, Any]:
 
 
 STAGE_ORDERS = (4, 20, 200)
+KERNEL_ORDERS = (2, 4, 8, 20, 50)
+
+
+def kernel_parts(order: int, *, seed: int = 3, repeats: int = 5) -> dict[str, float]:
+    """Mean CPU time per system [s] of the compiled path at ``order``: the whole
+    ``hinf_norm`` call, the kernel alone (:func:`afcsynth._norm_compiled.hinf_norm`), and
+    LAPACK's dgeev on one 2n × 2n Hamiltonian called from Python (scipy's wrapper, ~2 µs
+    of it call overhead), the kernel's one unavoidable eigenvalue problem."""
+    from scipy.linalg import lapack
+
+    from afcsynth import _norm_compiled, _norm_start
+
+    systems = _systems(order, seed)
+    forms = [_norm_start.prepare(*s) for s in systems]
+    hams = []  # the D = 0 form at the level (1 + rtol)·γ: the same size and cost
+    for q, s in zip(forms, systems, strict=True):
+        g = (1.0 + 1e-8) * afc.hinf_norm(s)[0]
+        b, c = q.b / math.sqrt(g), q.c / math.sqrt(g)
+        hams.append(np.block([[q.a, b @ b.T], [-(c.T @ c), -q.a.T]]))
+    with _threads(1):
+        total = _best(lambda: [afc.hinf_norm(s) for s in systems], repeats)
+        kern = _best(lambda: [_norm_compiled.hinf_norm(*s, 1e-8) for s in systems], repeats)
+        eig = _best(lambda: [lapack.dgeev(h, compute_vl=0, compute_vr=0) for h in hams], repeats)
+        ref = _best(lambda: [ab13dd(*s) for s in systems], repeats)
+    k = len(systems)
+    return {
+        "order": order,
+        "total": total / k,
+        "kernel": kern / k,
+        "eig": eig / k,
+        "ab13dd": ref / k,
+    }
 
 
 def stages(order: int, *, seed: int = 3, repeats: int = 5) -> dict[str, float]:
@@ -139,7 +194,7 @@ def stages(order: int, *, seed: int = 3, repeats: int = 5) -> dict[str, float]:
 
     systems = _systems(order, seed)
     reps = repeats if order <= 50 else 1
-    with _threads(1):
+    with _threads(1), python_path():
         total = _best(lambda: [afc.hinf_norm(s) for s in systems], reps)
         ref = _best(lambda: [ab13dd(*s) for s in systems], reps)
         prep = _best(lambda: [_norm_start.prepare(*s) for s in systems], reps)
@@ -206,7 +261,10 @@ def run(cases: int = 300, seed: int = 7) -> dict[str, Any]:
 
 
 def _lines(
-    res: dict[str, Any], rows: list[dict[str, Any]], parts: list[dict[str, float]]
+    res: dict[str, Any],
+    rows: list[dict[str, Any]],
+    parts: list[dict[str, float]],
+    kparts: list[dict[str, float]],
 ) -> Iterator[str]:
     yield "## H∞ norm: `afcsynth.hinf_norm` against SLICOT AB13DD (slycot)"
     yield ""
@@ -226,34 +284,60 @@ def _lines(
         "codes, a fifth of them lightly damped, ζ = 10⁻⁶…10⁻³, gains up to 10³; mean time "
         "per system, best of 5 passes, 2 from order 100). *single*: BLAS limited to one "
         "thread (threadpoolctl); *default*: the pools at one thread per core, afcsynth's "
-        "own rule inside its call. Ratio = afcsynth ÷ AB13DD (below 1: afcsynth faster)."
+        "own rule inside its call. Ratio = afcsynth ÷ AB13DD (below 1: afcsynth faster). "
+        "Up to order 64 `hinf_norm` runs its compiled kernel (`afcsynth/_hinf_small.c`); "
+        "*Python path* is the same call without it (one thread) — what a machine without a "
+        "C compiler gets."
     )
     yield ""
     yield (
         "| order | systems | afcsynth [µs] | AB13DD [µs] | ratio | default: afcsynth [µs] | "
-        "AB13DD [µs] | ratio | median rel. diff | max rel. diff |"
+        "AB13DD [µs] | ratio | Python path [µs] (ratio) | median rel. diff | max rel. diff |"
     )
-    yield "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+    yield "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     for r in rows:
+        py = r.get("t_python", math.nan)
+        py_cell = "—" if not math.isfinite(py) else f"{py * 1e6:.0f} ({py / r['t_ref_single']:.1f})"
         yield (
             f"| {r['order']} | {r['count']} | {r['t_ours_single'] * 1e6:.0f} | "
             f"{r['t_ref_single'] * 1e6:.0f} | {r['ratio_single']:.2f} | "
             f"{r['t_ours_default'] * 1e6:.0f} | {r['t_ref_default'] * 1e6:.0f} | "
-            f"{r['ratio_default']:.2f} | {r['median_rel']:.1e} | {r['max_rel']:.1e} |"
+            f"{r['ratio_default']:.2f} | {py_cell} | {r['median_rel']:.1e} | {r['max_rel']:.1e} |"
         )
     yield ""
+    if kparts:
+        yield (
+            "Where the compiled path's time goes (CPU µs per system, one thread, the same "
+            "systems; `benchmarks.norms_bench.kernel_parts`): *kernel* = the C call alone "
+            "(set-up, seeds, Newton polish, level test); *glue* = the rest of `hinf_norm` "
+            "(the rtol check, the validation of the tuple, the one-state closed form test); "
+            "*Hamiltonian* = scipy's dgeev on one 2n × 2n Hamiltonian called from Python "
+            "(~2 µs of it wrapper overhead), the one eigenvalue problem the kernel cannot "
+            "avoid."
+        )
+        yield ""
+        yield "| order | AB13DD | hinf_norm | kernel | glue | Hamiltonian (dgeev) | kernel ÷ AB13DD |"
+        yield "| --- | --- | --- | --- | --- | --- | --- |"
+        for k in kparts:
+            yield (
+                f"| {k['order']} | {k['ab13dd'] * 1e6:.0f} | {k['total'] * 1e6:.0f} | "
+                f"{k['kernel'] * 1e6:.0f} | {(k['total'] - k['kernel']) * 1e6:.0f} | "
+                f"{k['eig'] * 1e6:.0f} | {k['kernel'] / k['ab13dd']:.2f} |"
+            )
+        yield ""
     if not parts:
         return
     yield (
-        "Where the time goes (CPU µs per system, one thread, the same systems; "
-        "`benchmarks.norms_bench.stages`): *set-up* = balancing, components, Schur forms "
+        "Where the Python path's time goes (without the kernel; CPU µs per system, one "
+        "thread, the same systems; `benchmarks.norms_bench.stages`): *set-up* = balancing, "
+        "components, Schur forms "
         "and poles; *eigenbasis* = the eigenvectors of the quasi-triangular T; *start "
         "point* = seeds, their modal σ_max, the Newton polish and σ_max on the Schur form; "
         "*level test* = one Hamiltonian eigenvalue problem; *rest* = the stability test, "
         "the test points the level test flags, validation and Python glue."
     )
     yield ""
-    yield "| order | AB13DD | afcsynth | set-up | eigenbasis | start point | level test | rest |"
+    yield "| order | AB13DD | Python path | set-up | eigenbasis | start point | level test | rest |"
     yield "| --- | --- | --- | --- | --- | --- | --- | --- |"
     for p in parts:
         # the parts are timed separately: at 200 states their sum can exceed the call
@@ -270,10 +354,12 @@ def section(
     res: dict[str, Any],
     rows: list[dict[str, Any]],
     parts: list[dict[str, float]] | None = None,
+    kparts: list[dict[str, float]] | None = None,
 ) -> list[str]:
     """The section's lines between its markers: :func:`run`'s result, the
-    :func:`per_order` rows, the :func:`stages` breakdowns and :data:`NOTES`."""
-    return [BEGIN, "", *_lines(res, rows, parts or []), NOTES, "", END, ""]
+    :func:`per_order` rows, the :func:`kernel_parts` and :func:`stages` breakdowns and
+    :data:`NOTES`."""
+    return [BEGIN, "", *_lines(res, rows, parts or [], kparts or []), NOTES, "", END, ""]
 
 
 def splice(text: str, block: list[str]) -> str:
@@ -308,12 +394,15 @@ def main(argv: list[str] | None = None) -> int:
         print({k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in rows[-1].items()})
     if args.print:
         return 0
+    from afcsynth import _norm_compiled
+
+    kparts = [kernel_parts(n) for n in KERNEL_ORDERS] if _norm_compiled.AVAILABLE else []
     parts = [stages(n) for n in STAGE_ORDERS]
-    for p in parts:
+    for p in kparts + parts:
         print({k: f"{v:.3g}" for k, v in p.items()})
     res = run()
     old = args.out.read_text() if args.out.exists() else ""
-    args.out.write_text(splice(old, section(res, rows, parts)))
+    args.out.write_text(splice(old, section(res, rows, parts, kparts)))
     print(f"wrote {args.out}")
     return 0
 
