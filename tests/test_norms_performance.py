@@ -33,8 +33,12 @@ def _ratio(order: int, count: int, repeats: int = 3) -> float:
 def test_quick_ratio_against_ab13dd() -> None:
     # with the compiled kernel (afcsynth/_hinf_small.c), measured here (load ≈ 1 on 2
     # cores, three runs each): order 1 1.21–1.22×, order 2 0.84–0.86×, order 20 0.78–0.80×;
-    # the Python path alone: 2.7× at order 1 (its MIMO systems with D ≠ 0), 28× at 2,
-    # 3.3–3.9× at 20 (docs/performance.md)
+    # the Python path alone: 2.7× at order 1 (its MIMO systems with D ≠ 0: the kernel
+    # takes those), 28× at 2, 3.3–3.9× at 20 (docs/performance.md)
+    if not norms.COMPILED:  # no C compiler at install time: the Python path's margins
+        assert _ratio(1, 40) < 6.0
+        assert _ratio(20, 12) < 8.0
+        return
     assert _ratio(1, 40) < 2.5
     assert _ratio(2, 40) < 1.8
     assert _ratio(20, 12) < 1.6
