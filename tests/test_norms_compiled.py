@@ -167,6 +167,37 @@ def test_peak_at_infinity_through_the_pencil(monkeypatch: pytest.MonkeyPatch) ->
             assert got[0] == pytest.approx(float(np.linalg.norm(d, 2)), rel=1e-14)
 
 
+def test_odd_inputs_give_none_or_the_python_value(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Sparse A (several components), gains of 1e150 and 1e−200, Fortran-ordered, reversed
+    and read-only arrays: the kernel declines (None) or agrees with the Python path."""
+    rng = np.random.default_rng(123)
+    declined = 0
+    for i in range(240):
+        a, b, c, d = norms_bench.random_order(rng, int(rng.integers(1, 30)))
+        kind = i % 6
+        if kind == 1:
+            a = a * (rng.random(a.shape) < 0.3)
+        elif kind == 2:
+            b = b * 1e150
+        elif kind == 3:
+            c = c * 1e-200
+        elif kind == 4:
+            a, b = np.asfortranarray(a), np.asfortranarray(b)
+        elif kind == 5:
+            a = a[::-1, ::-1][::-1, ::-1]
+            a.setflags(write=False)
+        got = kernel.hinf_norm(a, b, c, d, RTOL)
+        if got is None:
+            declined += 1
+            continue
+        ref = _python_path(monkeypatch, (a, b, c, d))
+        if math.isinf(ref[0]):
+            assert math.isinf(got[0]), i
+            continue
+        assert got[0] >= ref[0] * (1 - 1e-8) and got[0] == pytest.approx(ref[0], rel=2e-8), i
+    assert declined <= 70, declined  # 55 of the 120 sparse or extreme ones, none of the rest
+
+
 def test_fallback_python_path(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without the kernel (COMPILED False, or the kernel declining) hinf_norm takes the
     Python path and still returns the norm: the same values to 1e−12 median."""
