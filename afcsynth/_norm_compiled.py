@@ -14,12 +14,13 @@ locates peaks; every value there is σ_max of the Schur form too).
 The kernel answers None for what it does not handle — A with more than one strongly
 connected component (a block-triangular A: the Python path permutes it), B = 0 or C = 0,
 a flat zero response, a non-finite number (also an intermediate that over- or underflows:
-σ_max² beyond ~1e±300, e.g. gains of 1e150), a LAPACK failure, the iteration limit — and
-the caller then runs the Python path unchanged. It uses the CPython C API and the buffer
-protocol only and takes LAPACK from SciPy's ``scipy.linalg.cython_lapack`` capsules at
-import time, so it links against nothing but Python; ``setup.py`` builds it as an
-optional extension, and on a machine without a C compiler :data:`AVAILABLE` is False and
-every norm takes the Python path (with the times docs/performance.md gives for it).
+σ_max outside about 1e−154…1e154, where its square does), a LAPACK failure, the
+iteration limit — and the caller then runs the Python path unchanged. It uses the CPython
+C API and the buffer protocol only and takes LAPACK from SciPy's
+``scipy.linalg.cython_lapack`` capsules at import time, so it links against nothing but
+Python; ``setup.py`` builds it as an optional extension, and on a machine without a C
+compiler :data:`AVAILABLE` is False and every norm takes the Python path (with the times
+docs/performance.md gives for it).
 """
 
 from __future__ import annotations
