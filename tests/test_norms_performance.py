@@ -8,6 +8,8 @@ loaded machine does not fail them; the targets are the ``slow`` tests.
 from __future__ import annotations
 
 import math
+import shutil
+import sysconfig
 
 import numpy as np
 import pytest
@@ -31,6 +33,18 @@ def _ratio(order: int, count: int, repeats: int = 3) -> float:
         ours = norms_bench._best(lambda: [hinf_norm(s) for s in systems], repeats)
         ref = norms_bench._best(lambda: [norms_bench.ab13dd(*s) for s in systems], repeats)
     return ours / ref
+
+
+def test_the_kernel_is_built_where_a_compiler_is() -> None:
+    """setup.py's extension is optional, so a failed build would only skip the kernel's
+    tests: where the C compiler Python was built with exists, the kernel must be there."""
+    cc = (sysconfig.get_config_var("CC") or "").split()
+    if not cc or shutil.which(cc[0]) is None:
+        pytest.skip("no C compiler: hinf_norm runs its Python path")
+    assert norms.COMPILED, (
+        "afcsynth._hinf_small is not built although a C compiler exists: run `make test` "
+        "(it reinstalls) or `python setup.py build_ext --inplace`"
+    )
 
 
 def test_quick_ratio_against_ab13dd() -> None:
