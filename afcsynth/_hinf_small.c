@@ -792,12 +792,10 @@ static PyObject *py_hinf(PyObject *self, PyObject *args) {
     PyObject *oa, *ob, *oc, *od;
     double tol;
     if (!PyArg_ParseTuple(args, "OOOOd:hinf", &oa, &ob, &oc, &od, &tol)) return NULL;
-    int n, n2, m, p, pm2, mm2;
+    int n, n2, m, p;
     if (get_matrix(oa, 0, 0, 0, NULL, &n, &n2) || n != n2 || n < 1 || n > NMAX) Py_RETURN_NONE;
     if (get_matrix(od, 0, 0, 0, NULL, &p, &m) || p < 1 || m < 1 || p > PMMAX || m > PMMAX)
         Py_RETURN_NONE;
-    (void)pm2;
-    (void)mm2;
     int mx = p > m ? p : m, mn = p < m ? p : m, n2h = 2 * n;
     /* workspace sizes */
     int lwork_dgees = 0, lwork_dgeev = 0, lwork_dggev = 0, lwork_z = 0, info = 0, one = 1;
