@@ -75,6 +75,23 @@ def random_order(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
     return a, b, c, d
 
 
+def lightly_damped_a(rng: np.random.Generator, n: int) -> np.ndarray:
+    """A dense n×n A with modal blocks of damping ζ = 10^U(−6, −3) and |p| = 10^U(−2, 2)
+    (one real pole if n is odd), in a random basis of condition ≤ 10."""
+    import scipy.linalg
+
+    blocks = []
+    while sum(x.shape[0] for x in blocks) < n:
+        if n - sum(x.shape[0] for x in blocks) >= 2:
+            wn, z = 10 ** rng.uniform(-2, 2), 10 ** rng.uniform(-6, -3)
+            re, im = -z * wn, wn * math.sqrt(1 - z * z)
+            blocks.append(np.array([[re, im], [-im, re]]))
+        else:
+            blocks.append(np.array([[-(10 ** rng.uniform(-2, 2))]]))
+    t = np.linalg.qr(rng.normal(size=(n, n)))[0] @ np.diag(10 ** rng.uniform(-0.5, 0.5, n))
+    return np.linalg.solve(t, scipy.linalg.block_diag(*blocks) @ t)
+
+
 def _threads(count: int | None) -> Any:
     from threadpoolctl import threadpool_limits
 

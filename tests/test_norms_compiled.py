@@ -21,20 +21,6 @@ pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="afcsynth._hinf_sma
 RTOL = 1e-8
 
 
-def _lightly_damped(rng: np.random.Generator, n: int) -> np.ndarray:
-    """A dense A with modal blocks of damping ζ = 10^U(−6, −3) (one real pole if n is odd)."""
-    blocks = []
-    while sum(x.shape[0] for x in blocks) < n:
-        if n - sum(x.shape[0] for x in blocks) >= 2:
-            wn, z = 10 ** rng.uniform(-2, 2), 10 ** rng.uniform(-6, -3)
-            re, im = -z * wn, wn * math.sqrt(1 - z * z)
-            blocks.append(np.array([[re, im], [-im, re]]))
-        else:
-            blocks.append(np.array([[-(10 ** rng.uniform(-2, 2))]]))
-    t = np.linalg.qr(rng.normal(size=(n, n)))[0] @ np.diag(10 ** rng.uniform(-0.5, 0.5, n))
-    return np.linalg.solve(t, scipy.linalg.block_diag(*blocks) @ t)
-
-
 def _campaign(count: int, seed: int) -> list[tuple[np.ndarray, ...]]:
     """Orders 1–20 (one in ten 21–64); a third lightly damped, one in five with gains up
     to 1e4, one in twelve unstable; SISO/MIMO and D ≠ 0 as `norms_bench.random_order`."""
@@ -44,7 +30,7 @@ def _campaign(count: int, seed: int) -> list[tuple[np.ndarray, ...]]:
         n = int(rng.integers(21, 65)) if i % 10 == 9 else int(rng.integers(1, 21))
         a, b, c, d = norms_bench.random_order(rng, n)
         if i % 3 == 0:
-            a = _lightly_damped(rng, n)
+            a = norms_bench.lightly_damped_a(rng, n)
         if i % 5 == 1:
             b = b * 10.0 ** rng.uniform(2, 4)
         if i % 12 == 5:  # shift the least stable pole into the right half-plane

@@ -119,18 +119,7 @@ def _systems(count: int, seed: int) -> list[tuple[np.ndarray, ...]]:
         n = int(rng.integers(1, 13))
         a, b, c, d = norms_bench.random_order(rng, n)
         if i % 3 == 0:  # force light damping: modal blocks with ζ = 10^U(−6, −3)
-            blocks = []
-            while sum(x.shape[0] for x in blocks) < n:
-                if n - sum(x.shape[0] for x in blocks) >= 2:
-                    wn, z = 10 ** rng.uniform(-2, 2), 10 ** rng.uniform(-6, -3)
-                    re, im = -z * wn, wn * math.sqrt(1 - z * z)
-                    blocks.append(np.array([[re, im], [-im, re]]))
-                else:
-                    blocks.append(np.array([[-(10 ** rng.uniform(-2, 2))]]))
-            t = np.linalg.qr(rng.normal(size=(n, n)))[0] @ np.diag(10 ** rng.uniform(-0.5, 0.5, n))
-            import scipy.linalg
-
-            a = np.linalg.solve(t, scipy.linalg.block_diag(*blocks) @ t)
+            a = norms_bench.lightly_damped_a(rng, n)
         if i % 5 == 1:
             b = b * 10.0 ** rng.uniform(2, 4)  # high gain
         out.append((a, b, c, d))
