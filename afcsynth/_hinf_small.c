@@ -4,8 +4,12 @@
  * afcsynth.norms.hinf_norm, step by step:
  *
  *   balancing        afcsynth._norm_start._balance (dgebal, job 'S', on [[|A|, r], [k, 0]])
- *   Schur form       afcsynth._norm_start.prepare for one strongly connected component
- *                    (dgees, unblocked below LAPACK's NMIN = 75; n = 2 kept as given)
+ *   components       afcsynth._norm_start._components (the same reach sets, the same
+ *                    order: most states reached first, ties by the smallest state)
+ *   Schur form       afcsynth.lti._triangular._quasi_triangular: A permuted to block upper
+ *                    triangular form, each component of 3+ states reduced by dgees
+ *                    (unblocked below LAPACK's NMIN = 75), the blocks beside it by Z_i,
+ *                    components of 1 or 2 states kept as given
  *   poles            afcsynth.lti._triangular._block_roots on the diagonal blocks
  *   stability        afcsynth.norms._unstable_pole
  *   seeds            afcsynth.norms._seed_frequencies
@@ -19,9 +23,8 @@
  *                    afcsynth.norms._modal_level_set
  *
  * hinf(a, b, c, d, rtol) returns (value, peak), or None for anything it does not handle
- * (n < 1 or n > NMAX, p or m outside 1..PMMAX, B = 0 or C = 0, more than one strongly
- * connected component, a non-finite number, LAPACK info != 0, g_lb = 0, the iteration
- * limit): the caller then runs the Python path. LAPACK comes from SciPy's
+ * (n < 1 or n > NMAX, p or m outside 1..PMMAX, B = 0 or C = 0, a non-finite number,
+ * LAPACK info != 0, g_lb = 0, the iteration limit): the caller then runs the Python path. LAPACK comes from SciPy's
  * scipy.linalg.cython_lapack capsules, so the module links against nothing but Python.
  */
 #define PY_SSIZE_T_CLEAN
@@ -58,6 +61,7 @@ static dggev_t *p_dggev;
 #define MAX_ITER 60     /* afcsynth.norms._MAX_ITER */
 #define NPOLISH 8       /* afcsynth.norms._POLISH */
 #define POLISH_ITER 30  /* afcsynth._norm_start._POLISH_ITER */
+#define SCALAR_MAX 30   /* afcsynth._norm_start.SCALAR_MAX */
 #define STAB_TOL 1e-14  /* afcsynth.norms._STAB_TOL */
 #define IMAG_RTOL 1e-6  /* afcsynth._hamiltonian._IMAG_RTOL */
 #define IMAG_ATOL_EPS 1e3
@@ -227,8 +231,10 @@ static int polish(Sys *s, const double *ws, int k, double *out) {
     double best = 0.0;
     for (int c = 0; c < k; c++) {
         double w = ws[c];
-        int skip = 0;
-        for (int i = 0; i < cnt; i++)
+        /* Modal._polish_scalar (a vector G of at most SCALAR_MAX states) skips a candidate
+         * near a peak already found; _polish_numpy (the rest) polishes every one */
+        int skip = 0, scalar = s->vector && s->n <= SCALAR_MAX;
+        for (int i = 0; i < cnt && scalar; i++)
             if (fabs(w - out[i]) <= 1e-3 * out[i]) skip = 1;
         if (skip) continue;
         double f, fp, fpp;
@@ -352,29 +358,122 @@ static int dummy_select(double *x, double *y) {
 
 /* ------------------------------------------------------------------------ the set-up */
 
-/* One strongly connected component: every state reaches state 0 and is reached from it. */
-static int strongly_connected(const double *a, int n) {
-    char seen[NMAX];
-    int stack[NMAX];
-    for (int dir = 0; dir < 2; dir++) {
-        memset(seen, 0, (size_t)n);
-        int top = 0, count = 1;
-        stack[top++] = 0;
-        seen[0] = 1;
-        while (top) {
-            int i = stack[--top];
-            for (int j = 0; j < n; j++) {
-                double e = dir ? a[i + (size_t)j * n] : a[j + (size_t)i * n];
-                if (e != 0.0 && !seen[j]) {
-                    seen[j] = 1;
-                    count++;
-                    stack[top++] = j;
+/* The strongly connected components of the graph of a != 0 in the order of
+ * afcsynth._norm_start._components: the reach sets by transitive closure (the same sets as
+ * its boolean matrix products), components ordered by the number of states their states
+ * reach, largest first, ties by their smallest state, each listed in ascending order.
+ * Writes the states to perm (component by component) and the sizes to sizes; returns the
+ * number of components. */
+static int components(const double *a, int n, int *perm, int *sizes) {
+    unsigned long long r[NMAX];
+    int first[NMAX], count[NMAX], heads[NMAX], nh = 0;
+    for (int i = 0; i < n; i++) {
+        r[i] = 1ULL << i;
+        for (int j = 0; j < n; j++)
+            if (a[i + (size_t)j * n] != 0.0) r[i] |= 1ULL << j;
+    }
+    for (int k = 0; k < n; k++) /* Warshall: i reaches k, so i reaches all k reaches */
+        for (int i = 0; i < n; i++)
+            if (r[i] >> k & 1ULL) r[i] |= r[k];
+    for (int i = 0; i < n; i++) {
+        count[i] = 0;
+        first[i] = i;
+        for (int j = n - 1; j >= 0; j--) {
+            if (r[i] >> j & 1ULL) count[i]++;
+            if ((r[i] >> j & 1ULL) && (r[j] >> i & 1ULL)) first[i] = j;
+        }
+        if (first[i] == i) heads[nh++] = i;
+    }
+    for (int i = 1; i < nh; i++) { /* insertion sort by (-count, head): heads ascend */
+        int h = heads[i], j = i - 1;
+        while (j >= 0 && count[heads[j]] < count[h]) {
+            heads[j + 1] = heads[j];
+            j--;
+        }
+        heads[j + 1] = h;
+    }
+    int at = 0;
+    for (int c = 0; c < nh; c++) {
+        sizes[c] = 0;
+        for (int i = 0; i < n; i++)
+            if (first[i] == heads[c]) {
+                perm[at++] = i;
+                sizes[c]++;
+            }
+    }
+    return nh;
+}
+
+/* afcsynth.lti._triangular._quasi_triangular on the components: T = A permuted to block
+ * upper triangular form, Q the permutation; each component of three or more states
+ * reduced to real Schur form by dgees (T_ii = Z_i^T A_ii Z_i), the rows to its right
+ * multiplied by Z_i^T, the columns above it by Z_i, Q's columns by Z_i; components of one
+ * or two states kept as given (one block). 0 on success. */
+static int quasi_triangular(Sys *s, double *work, int lwork) {
+    int n = s->n, perm[NMAX], sizes[NMAX], info = 0;
+    int nc = components(s->a, n, perm, sizes);
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) {
+            s->t[i + (size_t)j * n] = s->a[perm[i] + (size_t)perm[j] * n];
+            s->q[i + (size_t)j * n] = 0.0;
+        }
+    for (int j = 0; j < n; j++) s->q[perm[j] + (size_t)j * n] = 1.0;
+    s->nblk = 0;
+    for (int c = 0, st = 0; c < nc; st += sizes[c], c++) {
+        int k = sizes[c], sp = st + k;
+        if (k <= 2) {
+            s->bstart[s->nblk] = st;
+            s->bsize[s->nblk++] = k;
+            continue;
+        }
+        char jobvs = 'V', sort = 'N';
+        int sdim = 0, bwork[NMAX];
+        double *tb = work, *zb = tb + (size_t)k * k, *tmp = zb + (size_t)k * k;
+        double *wr = tmp + (size_t)k * n, *wi = wr + k, *w2 = wi + k;
+        int lw = lwork - (int)(2 * (size_t)k * k + (size_t)k * n + 2 * (size_t)k);
+        for (int j = 0; j < k; j++)
+            for (int i = 0; i < k; i++) tb[i + (size_t)j * k] = s->t[st + i + (size_t)(st + j) * n];
+        p_dgees(&jobvs, &sort, dummy_select, &k, tb, &k, &sdim, wr, wi, zb, &k, w2, &lw, bwork,
+                &info);
+        if (info != 0) return -1;
+        /* t[st:sp, sp:] = zb^T t[st:sp, sp:] */
+        for (int j = sp; j < n; j++) {
+            for (int i = 0; i < k; i++) {
+                double acc = 0.0;
+                for (int l = 0; l < k; l++)
+                    acc += zb[l + (size_t)i * k] * s->t[st + l + (size_t)j * n];
+                tmp[i] = acc;
+            }
+            for (int i = 0; i < k; i++) s->t[st + i + (size_t)j * n] = tmp[i];
+        }
+        /* t[:st, st:sp] = t[:st, st:sp] zb and q[:, st:sp] = q[:, st:sp] zb */
+        for (int pass = 0; pass < 2; pass++) {
+            double *x = pass ? s->q : s->t;
+            int rows = pass ? n : st;
+            for (int i = 0; i < rows; i++) {
+                for (int j = 0; j < k; j++) {
+                    double acc = 0.0;
+                    for (int l = 0; l < k; l++)
+                        acc += x[i + (size_t)(st + l) * n] * zb[l + (size_t)j * k];
+                    tmp[j] = acc;
                 }
+                for (int j = 0; j < k; j++) x[i + (size_t)(st + j) * n] = tmp[j];
             }
         }
-        if (count != n) return 0;
+        for (int j = 0; j < k; j++)
+            for (int i = 0; i < k; i++) s->t[st + i + (size_t)(st + j) * n] = tb[i + (size_t)j * k];
+        for (int i = 0; i < k;) { /* _quasi_blocks */
+            s->bstart[s->nblk] = st + i;
+            if (i + 1 < k && tb[i + 1 + (size_t)i * k] != 0.0) {
+                s->bsize[s->nblk++] = 2;
+                i += 2;
+            } else {
+                s->bsize[s->nblk++] = 1;
+                i += 1;
+            }
+        }
     }
-    return 1;
+    return 0;
 }
 
 /* balancing, Schur form, blocks, poles, Q^T B and C Q; 0 on success */
@@ -408,35 +507,7 @@ static int setup(Sys *s, double *work, int lwork) {
     for (int i = 0; i < n * n; i++)
         if (!isfinite(s->a[i])) return -1;
 
-    if (!strongly_connected(s->a, n)) return -1;
-
-    memcpy(s->t, s->a, sizeof(double) * (size_t)n * n);
-    if (n <= 2) { /* a component of one or two states is kept as given: one block */
-        memset(s->q, 0, sizeof(double) * (size_t)n * n);
-        for (int i = 0; i < n; i++) s->q[i + (size_t)i * n] = 1.0;
-        s->nblk = 1;
-        s->bstart[0] = 0;
-        s->bsize[0] = n;
-    } else {
-        char jobvs = 'V', sort = 'N';
-        int sdim = 0, bwork[NMAX];
-        double *wr = work, *wi = work + n, *w2 = work + 2 * n;
-        int lw = lwork - 2 * n;
-        p_dgees(&jobvs, &sort, dummy_select, &n, s->t, &n, &sdim, wr, wi, s->q, &n, w2, &lw,
-                bwork, &info);
-        if (info != 0) return -1;
-        s->nblk = 0;
-        for (int i = 0; i < n;) {
-            s->bstart[s->nblk] = i;
-            if (i + 1 < n && s->t[i + 1 + (size_t)i * n] != 0.0) {
-                s->bsize[s->nblk++] = 2;
-                i += 2;
-            } else {
-                s->bsize[s->nblk++] = 1;
-                i += 1;
-            }
-        }
-    }
+    if (quasi_triangular(s, work, lwork) != 0) return -1;
     for (int k = 0; k < s->nblk; k++) {
         int st = s->bstart[k];
         if (s->bsize[k] == 1) {
@@ -829,7 +900,7 @@ static PyObject *py_hinf(PyObject *self, PyObject *args) {
     size_t ham = (size_t)n2h * n2h;
     size_t extra = (size_t)m * m + (size_t)p * p + 2 * nm + 2 * pn + 2 * (size_t)m * n + pn + mx;
     size_t lwork = ham + 2 * (size_t)n2h + (size_t)lwork_dgeev + extra + 8;
-    size_t need_setup = (size_t)(n + 1) * (n + 1) + (n + 1) + 2 * (size_t)n + (size_t)lwork_dgees;
+    size_t need_setup = (size_t)(n + 1) * (n + 1) + (n + 1) + 3 * nn + 2 * (size_t)n + (size_t)lwork_dgees;
     if (lwork < need_setup) lwork = need_setup;
     size_t npen = 2 * (size_t)n + m + p, need_pencil = 2 * npen * npen + 3 * npen + lwork_dggev;
     if (lwork < need_pencil) lwork = need_pencil;

@@ -2,20 +2,21 @@
 
 ``afcsynth/_hinf_small.c`` runs the whole norm of a system of 1 to :data:`MAX_STATES`
 states (and at most 64 inputs and outputs) in one call, with the steps of the Python
-path: the balancing of :func:`afcsynth._norm_start.prepare`, one real Schur form by
-dgees, the poles, the stability test and the seeds of :mod:`afcsynth.norms`, σ_max by
-the quasi-triangular back substitution of :func:`afcsynth.lti._triangular.evaluate`, and
-the level test of :func:`afcsynth._hamiltonian.crossings` (its explicit Hamiltonian or
-its even pencil, its "imaginary" classification) with the test points and midpoints of
-the level-set iteration. One difference: the start point is polished by Newton steps on
+path: the balancing of :func:`afcsynth._norm_start.prepare`, its strongly connected
+components in the same order, the block upper triangular form with a real Schur form by
+dgees for each component of three or more states (one or two states kept as given), the
+poles, the stability test and the seeds of :mod:`afcsynth.norms`, σ_max by the
+quasi-triangular back substitution of :func:`afcsynth.lti._triangular.evaluate`, and the
+level test of :func:`afcsynth._hamiltonian.crossings` (its explicit Hamiltonian or its
+even pencil, its "imaginary" classification) with the test points and midpoints of the
+level-set iteration. One difference: the start point is polished by Newton steps on
 σ_max of the Schur form itself instead of the eigenbasis (which on the Python path only
 locates peaks; every value there is σ_max of the Schur form too).
 
-The kernel answers None for what it does not handle — A with more than one strongly
-connected component (a block-triangular A: the Python path permutes it), B = 0 or C = 0,
-a flat zero response, a non-finite number (also an intermediate that over- or underflows:
-σ_max outside about 1e−154…1e154, where its square does), a LAPACK failure, the
-iteration limit — and the caller then runs the Python path unchanged. It uses the CPython
+The kernel answers None for what it does not handle — B = 0 or C = 0, a flat zero
+response, a non-finite number (also an intermediate that over- or underflows: σ_max
+outside about 1e−154…1e154, where its square does), a LAPACK failure, the iteration
+limit — and the caller then runs the Python path unchanged. It uses the CPython
 C API and the buffer protocol only and takes LAPACK from SciPy's
 ``scipy.linalg.cython_lapack`` capsules at import time, so it links against nothing but
 Python; ``setup.py`` builds it as an optional extension, and on a machine without a C
