@@ -18,7 +18,7 @@ import afcsynth._hamiltonian as ham
 from afcsynth import _norm_start as start
 from afcsynth import norms
 from afcsynth.norms import _level_set, hinf_norm, sigma_max
-from benchmarks import norms_bench
+from benchmarks import norms_bench, norms_plants
 
 slycot = pytest.importorskip("slycot")
 
@@ -59,6 +59,19 @@ def test_quick_ratio_against_ab13dd() -> None:
     assert _ratio(1, 40) < 2.5
     assert _ratio(2, 40) < 1.8
     assert _ratio(20, 12) < 1.6
+
+
+def test_example_plants_kernel_against_python_path_and_ab13dd() -> None:
+    """The example plants (block-triangular A) and one cascade of a design: the kernel
+    takes them. Measured (CPU, one thread, warmed; load ≈ 0.2–0.5): kernel ÷ AB13DD 0.60
+    (pmsm, 3 states), 0.68 (grid LCL, 4), 0.67 (hdd_runout, 14), 0.84 (hdd track
+    following, 18), 1.11 (1 − K_L P̄1, 18 states with a 14-state component); the Python
+    path 4.6–27× the kernel (docs/performance.md)."""
+    if not norms.COMPILED:
+        pytest.skip("the kernel is not built")
+    for row in norms_plants.plant_times(calls=20, repeats=3):
+        assert row["kernel"] < 2.0 * row["ab13dd"], row
+        assert row["python"] > 2.0 * row["kernel"], row
 
 
 def test_one_hamiltonian_eigenproblem_per_norm(monkeypatch: pytest.MonkeyPatch) -> None:
