@@ -24,8 +24,11 @@
  *
  * hinf(a, b, c, d, rtol) returns (value, peak), or None for anything it does not handle
  * (n < 1 or n > NMAX, p or m outside 1..PMMAX, B = 0 or C = 0, a non-finite number,
- * LAPACK info != 0, g_lb = 0, the iteration limit): the caller then runs the Python path. LAPACK comes from SciPy's
- * scipy.linalg.cython_lapack capsules, so the module links against nothing but Python.
+ * LAPACK info != 0, g_lb = 0, the iteration limit): the caller then runs the Python path.
+ * form(a, b, c, d) returns the set-up alone (T, Q^T B, C Q, poles, blocks), which
+ * tests/test_norms_compiled.py compares with afcsynth._norm_start.prepare. LAPACK comes
+ * from SciPy's scipy.linalg.cython_lapack capsules, so the module links against nothing
+ * but Python.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -858,11 +861,47 @@ static int get_matrix(PyObject *obj, int rows, int cols, int check, double *dst,
     return ok ? 0 : -1;
 }
 
-static PyObject *py_hinf(PyObject *self, PyObject *args) {
-    (void)self;
+/* A list of k doubles (column-major data as it is stored); NULL on error. */
+static PyObject *float_list(const double *x, size_t k) {
+    PyObject *out = PyList_New((Py_ssize_t)k);
+    for (size_t i = 0; out && i < k; i++) {
+        PyObject *v = PyFloat_FromDouble(x[i]);
+        if (!v) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyList_SET_ITEM(out, (Py_ssize_t)i, v);
+    }
+    return out;
+}
+
+/* form(a, b, c, d): the set-up alone, (t, zb, cz, poles, blocks) with t, zb, cz as
+ * column-major lists, poles a list of complex, blocks a list of (start, size); None if
+ * not handled. */
+static PyObject *form_result(const Sys *s) {
+    int n = s->n;
+    PyObject *poles = PyList_New(n), *blocks = PyList_New(s->nblk);
+    for (int i = 0; poles && i < n; i++)
+        PyList_SET_ITEM(poles, i, PyComplex_FromDoubles(creal(s->poles[i]), cimag(s->poles[i])));
+    for (int k = 0; blocks && k < s->nblk; k++)
+        PyList_SET_ITEM(blocks, k, Py_BuildValue("(ii)", s->bstart[k], s->bsize[k]));
+    PyObject *t = float_list(s->t, (size_t)n * n), *zb = float_list(s->zb, (size_t)n * s->m);
+    PyObject *cz = float_list(s->cz, (size_t)s->p * n), *out = NULL;
+    if (poles && blocks && t && zb && cz) out = PyTuple_Pack(5, t, zb, cz, poles, blocks);
+    Py_XDECREF(poles);
+    Py_XDECREF(blocks);
+    Py_XDECREF(t);
+    Py_XDECREF(zb);
+    Py_XDECREF(cz);
+    return out;
+}
+
+static PyObject *call(PyObject *args, int form_only) {
     PyObject *oa, *ob, *oc, *od;
-    double tol;
-    if (!PyArg_ParseTuple(args, "OOOOd:hinf", &oa, &ob, &oc, &od, &tol)) return NULL;
+    double tol = 0.5;
+    if (form_only ? !PyArg_ParseTuple(args, "OOOO:form", &oa, &ob, &oc, &od)
+                  : !PyArg_ParseTuple(args, "OOOOd:hinf", &oa, &ob, &oc, &od, &tol))
+        return NULL;
     int n, n2, m, p;
     if (get_matrix(oa, 0, 0, 0, NULL, &n, &n2) || n != n2 || n < 1 || n > NMAX) Py_RETURN_NONE;
     if (get_matrix(od, 0, 0, 0, NULL, &p, &m) || p < 1 || m < 1 || p > PMMAX || m > PMMAX)
@@ -953,12 +992,27 @@ static PyObject *py_hinf(PyObject *self, PyObject *args) {
         PyMem_Free(mem);
         Py_RETURN_NONE;
     }
+    if (form_only) {
+        result = setup(&s, work, (int)lwork) == 0 ? form_result(&s) : (Py_INCREF(Py_None), Py_None);
+        PyMem_Free(mem);
+        return result;
+    }
     double value = 0.0, peak = 0.0;
     int status = norm(&s, tol, work, (int)lwork, &value, &peak);
     PyMem_Free(mem);
     if (status != 0 || s.fail) Py_RETURN_NONE;
     result = Py_BuildValue("(dd)", value, peak);
     return result;
+}
+
+static PyObject *py_hinf(PyObject *self, PyObject *args) {
+    (void)self;
+    return call(args, 0);
+}
+
+static PyObject *py_form(PyObject *self, PyObject *args) {
+    (void)self;
+    return call(args, 1);
 }
 
 static PyObject *py_hamiltonian_count(PyObject *self, PyObject *args) {
@@ -971,6 +1025,9 @@ static PyMethodDef methods[] = {
     {"hinf", py_hinf, METH_VARARGS,
      "hinf(a, b, c, d, rtol) -> (value, peak) or None: the H-infinity norm of a small "
      "continuous-time system (afcsynth.norms.hinf_norm's algorithm), None if not handled."},
+    {"form", py_form, METH_VARARGS,
+     "form(a, b, c, d) -> (t, zb, cz, poles, blocks) or None: the kernel's balanced "
+     "quasi-triangular form (t, zb, cz column-major lists), for tests."},
     {"hamiltonian_count", py_hamiltonian_count, METH_NOARGS,
      "Number of Hamiltonian eigenvalue problems solved by hinf since import."},
     {NULL, NULL, 0, NULL}};
