@@ -939,7 +939,9 @@ static PyObject *call(PyObject *args, int form_only) {
     size_t ham = (size_t)n2h * n2h;
     size_t extra = (size_t)m * m + (size_t)p * p + 2 * nm + 2 * pn + 2 * (size_t)m * n + pn + mx;
     size_t lwork = ham + 2 * (size_t)n2h + (size_t)lwork_dgeev + extra + 8;
-    size_t need_setup = (size_t)(n + 1) * (n + 1) + (n + 1) + 3 * nn + 2 * (size_t)n + (size_t)lwork_dgees;
+    /* balancing: (n+1)^2 + n+1; components: a k x k block, its Z and k x n products */
+    size_t need_setup =
+        (size_t)(n + 1) * (n + 1) + (n + 1) + 3 * nn + 2 * (size_t)n + (size_t)lwork_dgees;
     if (lwork < need_setup) lwork = need_setup;
     size_t npen = 2 * (size_t)n + m + p, need_pencil = 2 * npen * npen + 3 * npen + lwork_dggev;
     if (lwork < need_pencil) lwork = need_pencil;
