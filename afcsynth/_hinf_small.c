@@ -11,8 +11,8 @@
  *                    (unblocked below LAPACK's NMIN = 75), the blocks beside it by Z_i,
  *                    components of 1 or 2 states kept as given
  *   poles            afcsynth.lti._triangular._block_roots on the diagonal blocks
- *   stability        afcsynth.norms._unstable_pole
- *   seeds            afcsynth.norms._seed_frequencies
+ *   stability        afcsynth._level_set.unstable_pole
+ *   seeds            afcsynth._level_set.seed_frequencies
  *   sigma_max(G(jw)) afcsynth.lti._triangular.evaluate (quasi-triangular back substitution,
  *                    2x2 blocks through the factored determinant (s - p1)(s - p2))
  *   start point      safeguarded Newton steps on dF/dw, F = sigma_max^2, as
@@ -20,7 +20,7 @@
  *   level test       afcsynth._hamiltonian.crossings at (1 + rtol) gamma (the explicit
  *                    Hamiltonian, or the even pencil if sigma_max(D) > gamma / 2; the same
  *                    "imaginary" classification), then the test points and midpoints of
- *                    afcsynth.norms._modal_level_set
+ *                    afcsynth._level_set.modal_level_set
  *
  * hinf(a, b, c, d, rtol) returns (value, peak), or None for anything it does not handle
  * (n < 1 or n > NMAX, p or m outside 1..PMMAX, B = 0 or C = 0, a non-finite number,
@@ -61,11 +61,11 @@ static dggev_t *p_dggev;
 #define NMAX 64         /* largest order handled (afcsynth._norm_start.SMALL) */
 #define PMMAX 64        /* largest number of inputs, of outputs */
 #define MAXF (4 * NMAX + 4 * PMMAX + 8) /* test frequencies per level test, at most */
-#define MAX_ITER 60     /* afcsynth.norms._MAX_ITER */
-#define NPOLISH 8       /* afcsynth.norms._POLISH */
+#define MAX_ITER 60     /* afcsynth._level_set._MAX_ITER */
+#define NPOLISH 8       /* afcsynth._level_set._POLISH */
 #define POLISH_ITER 30  /* afcsynth._norm_start._POLISH_ITER */
 #define SCALAR_MAX 30   /* afcsynth._norm_start.SCALAR_MAX */
-#define STAB_TOL 1e-14  /* afcsynth.norms._STAB_TOL */
+#define STAB_TOL 1e-14  /* afcsynth._level_set._STAB_TOL */
 #define IMAG_RTOL 1e-6  /* afcsynth._hamiltonian._IMAG_RTOL */
 #define IMAG_ATOL_EPS 1e3
 #define EPS DBL_EPSILON
@@ -167,6 +167,36 @@ static double sigma(Sys *s, double w) {
     backsub(s, I * w, s->y2, s->y1);
     output(s, s->y1, s->d, s->g);
     return smax(s, s->g, 0);
+}
+
+/* The largest sigma_max on [lo, hi] around w0 (sigma_max *g there) by a golden-section
+ * search in log w that starts from the bracket lo < w0 < hi (the check of
+ * afcsynth._level_set.narrow_peak, which runs Brent's method from the same bracket: a peak
+ * narrower than the level test's crossings lies between two of them). Raises *g, *w where
+ * it finds a higher value. */
+static void golden(Sys *s, double lo, double w0, double hi, double *g, double *w) {
+    const double r = 0.6180339887498949, c = 1.0 - r;
+    double x0 = log(lo), x3 = log(hi), x = log(w0), x1, x2;
+    if (fabs(x3 - x) > fabs(x - x0)) {
+        x1 = x;
+        x2 = x + c * (x3 - x);
+    } else {
+        x2 = x;
+        x1 = x - c * (x - x0);
+    }
+    double f1 = sigma(s, exp(x1)), f2 = sigma(s, exp(x2));
+    for (int it = 0; it < 200 && !s->fail; it++) {
+        if (f1 > *g) *g = f1, *w = exp(x1);
+        if (f2 > *g) *g = f2, *w = exp(x2);
+        if (!(fabs(x3 - x0) > 1e-10 * (fabs(x1) + fabs(x2)) + 1e-12)) break;
+        if (f2 > f1) {
+            x0 = x1, x1 = x2, x2 = r * x1 + c * x3;
+            f1 = f2, f2 = sigma(s, exp(x2));
+        } else {
+            x3 = x2, x2 = x1, x1 = r * x2 + c * x0;
+            f2 = f1, f1 = sigma(s, exp(x1));
+        }
+    }
 }
 
 /* F = sigma_max^2, dF/dw and (vector G; else NaN) d2F/dw2 at w (_norm_start.Modal._derivs
@@ -310,7 +340,7 @@ static int best_index(const double *w, const double *g, int k) {
 }
 
 /* The NPOLISH best positive finite w by g (stable order), sorted, candidates within 0.1 %
- * merged (afcsynth.norms._polished); writes them to top, returns their number. */
+ * merged (afcsynth._level_set.polished); writes them to top, returns their number. */
 static int top_candidates(const double *w, const double *g, int k, double *top) {
     int idx[MAXF], cnt = 0;
     for (int i = 0; i < k; i++)
@@ -804,15 +834,33 @@ static int norm(Sys *s, double tol, double *work, int lwork, double *value, doub
         for (int i = 0; i < nm; i++) gm[i] = sigma(s, mid[i]);
         if (s->fail) return 1;
         k = best_index(mid, gm, nm);
-        if (!(gm[k] > gamma)) { /* flagged eigenvalues without a higher point: artefacts */
+        if (!(gm[k] > gamma)) { /* no higher point: artefacts, unless golden finds one */
             if (!isfinite(gm[k])) return 1;
+            double g_top = g_lb, w_top = w_lb;
             if (gm[k] > g_lb) {
-                g_lb = gm[k];
-                w_lb = mid[k];
+                g_top = gm[k];
+                w_top = mid[k];
             }
-            *value = g_lb;
-            *peak = w_lb;
-            return 0;
+            double g_r = g_top, w_r = w_top;
+            if (w_top > 0.0 && isfinite(w_top)) { /* bracket: the nearest lower crossings */
+                double lo = w_top / 4.0, hi = w_top * 4.0;
+                int has_lo = 0, has_hi = 0;
+                for (int i = 0; i < nw; i++) {
+                    if (!(gm[i] < g_top) || !(mid[i] > 0.0) || !isfinite(mid[i])) continue;
+                    if (mid[i] < w_top && (!has_lo || mid[i] > lo)) lo = mid[i], has_lo = 1;
+                    if (mid[i] > w_top && (!has_hi || mid[i] < hi)) hi = mid[i], has_hi = 1;
+                }
+                golden(s, lo, w_top, hi, &g_r, &w_r);
+                if (s->fail) return 1;
+            }
+            if (!(g_r > gamma)) {
+                *value = g_top;
+                *peak = w_top;
+                return 0;
+            }
+            g_lb = g_r;
+            w_lb = w_r;
+            continue;
         }
         if (!isfinite(gm[k])) return 1;
         nt = top_candidates(mid, gm, nm, top);

@@ -5,7 +5,7 @@ states (and at most 64 inputs and outputs) in one call, with the steps of the Py
 path: the balancing of :func:`afcsynth._norm_start.prepare`, its strongly connected
 components in the same order, the block upper triangular form with a real Schur form by
 dgees for each component of three or more states (one or two states kept as given), the
-poles, the stability test and the seeds of :mod:`afcsynth.norms`, σ_max by the
+poles, the stability test and the seeds of :mod:`afcsynth._level_set`, σ_max by the
 quasi-triangular back substitution of :func:`afcsynth.lti._triangular.evaluate`, and the
 level test of :func:`afcsynth._hamiltonian.crossings` (its explicit Hamiltonian or its
 even pencil, its "imaginary" classification) with the test points and midpoints of the

@@ -1,6 +1,6 @@
 """The lean set-up and the start point of :func:`afcsynth.norms.hinf_norm` (issue 18 item 6).
 
-The level-set algorithm of :mod:`afcsynth.norms` costs one eigenvalue problem of the
+The level-set algorithm of :mod:`afcsynth._level_set` costs one eigenvalue problem of the
 2n × 2n Hamiltonian per iteration; started at the peak itself, the first test already
 certifies (no imaginary-axis eigenvalue at (1 + rtol)·γ). This module makes that start
 point cheap and precise, and the set-up around it light:

@@ -423,3 +423,31 @@ def test_discrete_systems_go_to_the_unit_circle_norm() -> None:
     assert grid.max() <= value * (1 + 1e-9) and grid.max() >= value * (1 - 1e-6)
     with pytest.raises(UnsupportedSystemError, match=r"dt=0\.1"):
         sigma_max(sys_d, [1.0])
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_a_peak_narrower_than_the_level_tests_crossings(
+    monkeypatch: pytest.MonkeyPatch, compiled: bool
+) -> None:
+    """A 12-state modal system (one input, two outputs, six lightly damped modes, gain
+    ~7e5) whose peak at 5.0927647 rad/s is narrower than the accuracy of the crossings the
+    level test flags at (1 + rtol)·γ (5.092758 and 5.092773): their midpoint misses it.
+    Both paths used to call the flags artefacts and return 4.1e−6 below the norm (AB13DD
+    is 2.8e−6 low on it); Brent (Python) or a golden-section search (kernel) between the
+    crossings finds the peak. Reference: a 20 001-point grid within ±1e−6 of the peak."""
+    from afcsynth import _norm_compiled, norms
+    from benchmarks import norms_plants
+
+    if compiled and not _norm_compiled.AVAILABLE:
+        pytest.skip("afcsynth._hinf_small not built")
+    monkeypatch.setattr(norms, "COMPILED", compiled)
+    rng = np.random.default_rng(5)
+    for i in range(93):
+        system = norms_plants.block_triangular(rng, i)  # the 93rd is the case
+    value, peak = hinf_norm(system)
+    grid = np.linspace(peak * (1 - 1e-6), peak * (1 + 1e-6), 20001)
+    best = float(np.max(sigma_max(system, grid)))
+    assert value >= best * (1 - 1e-8)
+    assert value == pytest.approx(best, rel=1e-12)
+    assert value == pytest.approx(683994.3154369928, rel=1e-12)
+    assert_reproduces(system, value, peak, rtol=1e-12)

@@ -272,9 +272,10 @@ def test_block_triangular_systems(monkeypatch: pytest.MonkeyPatch) -> None:
     1.5–1.7e−16 in six seeds, 2900 systems), never below it, attained and certified.
 
     Measured maxima: 1.6e−12 here (seed 6), 2.6e−11 and 1.2e−9 in two other seeds (the
-    kernel the higher: peaks located more precisely by its Newton steps on the Schur form),
-    and one system of seed 5 (i = 92) where the Python path is 4.1e−6 *low* (its eigenbasis
-    polish; the kernel's value is attained and a local grid agrees to 2e−14)."""
+    kernel the higher: peaks located more precisely by its Newton steps on the Schur form).
+    Seed 5, i = 92 had the Python path 4.1e−6 *low*, a peak narrower than the level test's
+    crossings (fixed on both paths: tests/test_norms.py::
+    test_a_peak_narrower_than_the_level_tests_crossings)."""
     rng = np.random.default_rng(6)
     diffs, comps = [], []
     for i in range(400):

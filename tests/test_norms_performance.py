@@ -17,7 +17,8 @@ import pytest
 import afcsynth._hamiltonian as ham
 from afcsynth import _norm_start as start
 from afcsynth import norms
-from afcsynth.norms import _level_set, hinf_norm, sigma_max
+from afcsynth._level_set import level_set
+from afcsynth.norms import hinf_norm, sigma_max
 from benchmarks import norms_bench, norms_plants
 
 slycot = pytest.importorskip("slycot")
@@ -157,7 +158,7 @@ def test_same_values_as_the_schur_form_iteration() -> None:
     diffs = []
     for s in _systems(120, 5):
         value, _ = hinf_norm(s)
-        old, _ = _level_set(start.prepare(*s), 1e-8)
+        old, _ = level_set(start.prepare(*s), 1e-8)
         assert value >= old * (1 - 1e-8)  # never below the older lower bound
         diffs.append(abs(value - old) / old)
     assert float(np.median(diffs)) < 1e-12
@@ -234,5 +235,5 @@ def test_repeated_poles_same_as_the_schur_form_iteration() -> None:
         systems.append((a, np.ones((n, 1)), np.ones((1, n)), np.zeros((1, 1))))
     for s in systems:
         value, _ = hinf_norm(s)
-        old, _ = _level_set(start.prepare(*s), 1e-8)
+        old, _ = level_set(start.prepare(*s), 1e-8)
         assert value == pytest.approx(old, rel=1e-12)
