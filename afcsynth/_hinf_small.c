@@ -173,8 +173,9 @@ static double sigma(Sys *s, double w) {
  * search in log w that starts from the bracket lo < w0 < hi (the check of
  * afcsynth._level_set.narrow_peak, which runs Brent's method from the same bracket: a peak
  * narrower than the level test's crossings lies between two of them). Raises *g, *w where
- * it finds a higher value. */
-static void golden(Sys *s, double lo, double w0, double hi, double *g, double *w) {
+ * it finds a higher value; stops as soon as *g exceeds ``stop`` (the level: the iteration
+ * goes on from there). */
+static void golden(Sys *s, double lo, double w0, double hi, double stop, double *g, double *w) {
     const double r = 0.6180339887498949, c = 1.0 - r;
     double x0 = log(lo), x3 = log(hi), x = log(w0), x1, x2;
     if (fabs(x3 - x) > fabs(x - x0)) {
@@ -188,7 +189,7 @@ static void golden(Sys *s, double lo, double w0, double hi, double *g, double *w
     for (int it = 0; it < 200 && !s->fail; it++) {
         if (f1 > *g) *g = f1, *w = exp(x1);
         if (f2 > *g) *g = f2, *w = exp(x2);
-        if (!(fabs(x3 - x0) > 1e-10 * (fabs(x1) + fabs(x2)) + 1e-12)) break;
+        if (*g > stop || !(fabs(x3 - x0) > 1e-10 * (fabs(x1) + fabs(x2)) + 1e-12)) break;
         if (f2 > f1) {
             x0 = x1, x1 = x2, x2 = r * x1 + c * x3;
             f1 = f2, f2 = sigma(s, exp(x2));
@@ -850,7 +851,7 @@ static int norm(Sys *s, double tol, double *work, int lwork, double *value, doub
                     if (mid[i] < w_top && (!has_lo || mid[i] > lo)) lo = mid[i], has_lo = 1;
                     if (mid[i] > w_top && (!has_hi || mid[i] < hi)) hi = mid[i], has_hi = 1;
                 }
-                golden(s, lo, w_top, hi, &g_r, &w_r);
+                golden(s, lo, w_top, hi, gamma, &g_r, &w_r);
                 if (s->fail) return 1;
             }
             if (!(g_r > gamma)) {

@@ -157,16 +157,39 @@ def refine(
 
 
 def narrow_peak(
-    sys: _System, w_pk: float, g_pk: float, gamma: float, ws: FloatArray
+    sys: _System,
+    w_pk: float,
+    g_pk: float,
+    gamma: float,
+    ws: FloatArray,
+    modal: _start.Modal | None = None,
 ) -> tuple[float, float] | None:
     """``(value, peak)`` above ``gamma`` between the flagged crossings ``ws``, or None.
 
-    Brent's method on σ_max of the quasi-triangular form (:func:`refine`), bracketed by the
-    crossings next to ``w_pk`` (the best test point, σ_max ``g_pk``): the check a flagged
-    level test needs before its crossings may be called artefacts (module docstring).
+    The check a flagged level test needs before its crossings may be called artefacts
+    (module docstring), in the bracket of the crossings next to ``w_pk`` (the best test
+    point, σ_max ``g_pk``). With a trusted eigenbasis ``modal`` (its σ_max within rtol/4
+    of the quasi-triangular one at the peak) a 129-point grid of the modal σ_max screens
+    the bracket first — one vectorised evaluation, where Brent's method would cost tens of
+    evaluations of the quasi-triangular form (10 ms at 100 states) on every norm whose
+    level test flags the pair of eigenvalues splitting off the axis at the peak — and only
+    a grid point above ``g_pk`` (1 + rtol/2) is evaluated on the quasi-triangular form and
+    polished by Brent (:func:`refine`); without one, Brent runs from ``w_pk``.
     """
     if ws.size == 0 or not 0.0 < w_pk < math.inf:
         return None
+    if modal is not None:
+        below = ws[(ws > 0) & (ws < w_pk)]
+        above = ws[ws > w_pk]
+        lo = float(below.max()) if below.size else w_pk / 4.0
+        hi = float(above.min()) if above.size else w_pk * 4.0
+        grid = np.geomspace(lo, hi, 129)
+        g_grid = modal.sigma(grid)
+        k = int(np.argmax(g_grid))
+        tol = gamma / g_pk - 1.0
+        if not g_grid[k] > g_pk * (1.0 + 0.5 * tol):
+            return None
+        w_pk, g_pk = float(grid[k]), float(sigma_values(sys, grid[k : k + 1])[0])
     g, w = refine(sys, w_pk, g_pk, ws, sigma_values(sys, ws))
     return (g, w) if g > gamma else None
 
@@ -253,7 +276,7 @@ def modal_level_set(
             near = np.abs(mid - w_lb) <= 1e-3 * w_lb
             keep = (g_mod > (1.0 - 1e-3) * g_lb) & ~(near & (g_mod <= (1.0 + 0.5 * tol) * g_lb))
             if not np.any(keep):
-                found = narrow_peak(sys, w_lb, g_lb, gamma, ws)
+                found = narrow_peak(sys, w_lb, g_lb, gamma, ws, modal)
                 if found is None:
                     return g_lb, w_lb
                 (g_lb, w_lb), trusted = found, False
@@ -263,7 +286,7 @@ def modal_level_set(
         k = best(mid, g_mid)
         if not g_mid[k] > gamma:  # no higher point: artefacts, unless narrow_peak finds one
             top = (float(g_mid[k]), float(mid[k])) if g_mid[k] > g_lb else (g_lb, w_lb)
-            found = narrow_peak(sys, top[1], top[0], gamma, ws)
+            found = narrow_peak(sys, top[1], top[0], gamma, ws, modal if trusted else None)
             if found is None:
                 return top
             (g_lb, w_lb), trusted = found, False

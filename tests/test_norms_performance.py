@@ -98,7 +98,8 @@ def test_one_hamiltonian_eigenproblem_per_norm(monkeypatch: pytest.MonkeyPatch) 
 def test_within_two_of_ab13dd_at_50_and_ahead_from_200() -> None:
     # measured (one thread, session 5 after the merge, load ≈ 2): 1.85–1.96× at 50,
     # 0.65–0.69× at 200, where the one Hamiltonian eigenproblem is most of both times;
-    # with the compiled kernel 1.05–1.07× at 50 (session 6, load ≈ 1)
+    # with the compiled kernel 1.05–1.07× at 50 (session 6, load ≈ 1), 1.16× with the
+    # narrow-peak search (tests/test_norms.py::test_a_peak_narrower_than_the_level_tests_crossings)
     assert _ratio(50, 6) <= 2.0
     assert _ratio(200, 2, repeats=2) < 1.0
 
@@ -106,7 +107,8 @@ def test_within_two_of_ab13dd_at_50_and_ahead_from_200() -> None:
 @pytest.mark.slow
 def test_target_ahead_of_ab13dd_from_order_100() -> None:
     # measured (session 6, load ≈ 1.4, both codes warmed): 0.92–0.93× in four runs; it was
-    # at parity (0.95–1.33×) while dgeev ran with the wrapper's minimal workspace
+    # at parity (0.95–1.33×) while dgeev ran with the wrapper's minimal workspace;
+    # 0.95–0.98× with the narrow-peak screen of afcsynth._level_set (three runs)
     assert _ratio(100, 3, repeats=3) < 1.0
 
 
