@@ -7,9 +7,9 @@ STAMP := $(VENV)/.installed-stamp
 
 .PHONY: demo test lint typecheck pytest reliability clean
 
-# setup.py builds the optional C kernel of hinf_norm (afcsynth/_hinf_small.c) in the
+# setup.py builds the optional C kernel of hinf_norm (afcsynth/_hinf_*.c) in the
 # editable install: a change to either reinstalls, so `make test` runs the rebuilt kernel
-$(STAMP): pyproject.toml setup.py afcsynth/_hinf_small.c
+$(STAMP): pyproject.toml setup.py $(wildcard afcsynth/_hinf_*.c) afcsynth/_hinf_small.h
 	test -x /usr/bin/chromium || { if [ "$$(id -u)" = 0 ]; then apt-get update -q && apt-get install -y chromium; else sudo apt-get update -q && sudo apt-get install -y chromium; fi; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip

@@ -13,8 +13,14 @@ setup(
     ext_modules=[
         Extension(
             "afcsynth._hinf_small",
-            ["afcsynth/_hinf_small.c"],
-            extra_compile_args=["-O2", "-std=c99"],
+            [
+                "afcsynth/_hinf_small.c",
+                "afcsynth/_hinf_form.c",
+                "afcsynth/_hinf_response.c",
+                "afcsynth/_hinf_level.c",
+            ],
+            depends=["afcsynth/_hinf_small.h"],
+            extra_compile_args=["-O2", "-std=c99", "-fvisibility=hidden"],
             optional=True,
         )
     ]

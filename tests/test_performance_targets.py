@@ -15,6 +15,7 @@ import pytest
 
 import afcsynth as afc
 from afcsynth._structured import cholesky_lower
+from afcsynth._threads import blas_threads
 
 P1 = ([1.0, 2.0, -24.0], [1.0, 9.0, 26.0, 24.0])  # Example 4.3's plant
 
@@ -32,7 +33,8 @@ def _ratio(n_harm: int, repeats: int) -> tuple[float, float, afc.synthesis.GainD
     m = afc.reparameterize(afc.Plant.from_tf(P1), afc.HarmonicBasis(10.0, n_harm))
     a = np.random.default_rng(0).standard_normal((m.size + 2, m.size + 2))
     spd = a @ a.T + m.size * np.eye(m.size + 2)
-    t_chol, _ = _best(lambda: cholesky_lower(spd), 5)
+    with blas_threads(m.size + 2):  # the threads hinf_fast itself runs with (load-aware)
+        t_chol, _ = _best(lambda: cholesky_lower(spd), 5)
     t_both, design = _best(lambda: afc.synthesis.hinf_fast(m, decay=0.05), repeats)
     return t_both, t_chol, design  # type: ignore[return-value]
 
