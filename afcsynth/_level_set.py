@@ -7,13 +7,15 @@ locates (:class:`afcsynth._norm_start.Modal`), every value σ_max of the quasi-t
 form and every bound the Hamiltonian level test's (:mod:`afcsynth._hamiltonian`) — and,
 where the eigenbasis is not trusted, :func:`level_set` (seeds, Hamiltonian, Brent).
 
-A peak narrower than the accuracy of the level test's crossings (a mode with ζ ≈ 1e−7 and
-a gain near 10⁶: the crossings ω_i come out 1e−6 apart in relative terms, around a peak
-1e−7 wide) lies between two flagged crossings while their midpoint and the crossings
-themselves stay below the level. Such flags are not artefacts: :func:`narrow_peak` looks
+A peak narrower than the accuracy of the level test's crossings lies between two flagged
+crossings while their midpoint and the crossings themselves stay below the level: on a
+12-state modal system (a mode at 5.0927647 rad/s with a half-power width of ~2e−4 rad/s,
+gain near 7·10⁵), σ_max exceeds (1 + rtol)·γ only on an interval 1.2e−6 rad/s wide,
+while the computed crossings (5.092758, 5.092773) are 7e−6 off, and their midpoint falls
+just outside the interval. Such flags are not artefacts: :func:`narrow_peak` looks
 between the crossings with Brent's method on the quasi-triangular form before the
-iteration may call them so. Found on a 12-state modal system (benchmarks.norms_plants,
-seed 5, i = 92), where the iteration had returned a value 4.1e−6 below the norm.
+iteration may call them so. Found on that system (benchmarks.norms_plants, seed 5,
+i = 92), where the iteration had returned a value 4.1e−6 below the norm.
 """
 
 from __future__ import annotations
