@@ -294,7 +294,7 @@ static PyObject *call(PyObject *args, int form_only) {
     if (lwork < need_setup) lwork = need_setup;
     size_t npen = 2 * (size_t)n + m + p, need_pencil = 2 * npen * npen + 3 * npen + lwork_dggev;
     if (lwork < need_pencil) lwork = need_pencil;
-    size_t doubles = 4 * nn + 2 * nm + 2 * pn + pmz + lwork + (size_t)mn + 5 * (size_t)mn + 2 * mx;
+    size_t doubles = 3 * nn + 2 * nm + 2 * pn + pmz + lwork + (size_t)mn + 5 * (size_t)mn + 2 * mx;
     size_t cplxs = (size_t)n + 3 * nm + 3 * pmz + pmz + (size_t)p * mn + (size_t)mn * m +
                    (size_t)lwork_z;
     size_t bytes = sizeof(double) * doubles + sizeof(cplx) * cplxs + sizeof(int) * 2 * (size_t)n;
@@ -323,7 +323,6 @@ static PyObject *call(PyObject *args, int form_only) {
     s.a = r; r += nn;
     s.t = r; r += nn;
     s.q = r; r += nn;
-    r += nn;
     s.b = r; r += nm;
     s.zb = r; r += nm;
     s.c = r; r += pn;
