@@ -128,20 +128,10 @@ def test_default_chunk_size() -> None:
 
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[Any]:
-    distributed = pytest.importorskip("distributed")
-    path = os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    with (
-        distributed.LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            host="127.0.0.1",
-            env={"PYTHONPATH": path},
-        ) as lc,
-        distributed.Client(lc) as client,
-    ):
-        client.wait_for_workers(2)
+    pytest.importorskip("distributed")
+    from benchmarks.common import local_cluster
+
+    with local_cluster(2) as (client, _):  # two processes × 1 thread, the checkout on their path
         client.run(warm_worker)  # the workers' imports, outside the tests' time
         yield client
 

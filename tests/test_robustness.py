@@ -13,7 +13,6 @@ import dataclasses
 import io
 import json
 import math
-import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -390,17 +389,11 @@ def test_example_3_6_thesis_uncertainty_converges() -> None:
 # ---------------------------------------------------------------------- executors
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[str]:
-    distributed = pytest.importorskip("distributed")
-    path = os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    with distributed.LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        host="127.0.0.1",
-        env={"PYTHONPATH": path},
-    ) as lc:
-        yield lc.scheduler_address
+    pytest.importorskip("distributed")
+    from benchmarks.common import local_cluster
+
+    with local_cluster(2) as (client, _):  # two processes × 1 thread, the checkout on their path
+        yield str(client.scheduler.address)
 
 
 def _same_report(a: RobustnessReport, b: RobustnessReport) -> None:
